@@ -1,0 +1,86 @@
+//! One full controller step (detector + SPH + obstacle term + conversion to wheel speeds)
+//! against the number of robots, at fixed density: the paper's Fig. 6 study.
+//!
+//! Density: robots on a jittered square lattice whose spacing gives a mean of about 20
+//! neighbours inside the kernel's support (π(κh)²/s² ≈ 20; the cost model of the research
+//! notes, performance.md). Each robot's target is its own start point and the robots move
+//! exactly as commanded, so the configuration stays at that density and no detection fires;
+//! N/20 collision points are scattered over the swarm so the obstacle term does real work.
+//!
+//! Run: `cargo bench --bench controller` (add `-- --quick` for a fast look).
+
+use std::hint::black_box;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use sph_core::prelude::*;
+use sph_core::rng::SplitMix64;
+use sph_core::sph::NeighborSearch;
+
+struct Swarm {
+    robots: Vec<RobotObservation>,
+    targets: Vec<Vector>,
+    out: Vec<Command>,
+}
+
+fn swarm(n: usize, spacing: Real, seed: u64) -> Swarm {
+    let mut rng = SplitMix64::new(seed);
+    let side = (n as f64).sqrt().ceil() as usize;
+    let robots: Vec<RobotObservation> = (0..n)
+        .map(|i| {
+            let base = Vector::new((i % side) as Real, (i / side) as Real) * spacing;
+            let jitter = Vector::new(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)) * spacing;
+            RobotObservation::new(base + jitter, rng.uniform(-core::f32::consts::PI, core::f32::consts::PI))
+        })
+        .collect();
+    let targets = robots.iter().map(|r| r.position).collect();
+    Swarm { robots, targets, out: vec![Command::default(); n] }
+}
+
+fn sph_controller(n: usize, search: NeighborSearch, s: &Swarm) -> SphController {
+    let params = SphParams { search, ..SphParams::default() };
+    let mut c = SphController::new(params, n).expect("default parameters are valid");
+    let mut rng = SplitMix64::new(99);
+    for _ in 0..(n / 20).max(1) {
+        let r = s.robots[(rng.next_u64() % n as u64) as usize].position;
+        c.add_collision_point(r + Vector::new(0.05, 0.0)).expect("finite point");
+    }
+    c
+}
+
+fn step(c: &mut dyn Controller, s: &mut Swarm, dt: Real) {
+    c.step(&Observation::new(&s.robots, Targets::PerRobot(&s.targets)), &mut s.out).expect("valid input");
+    for (r, o) in s.robots.iter_mut().zip(&s.out) {
+        r.position += o.velocity * dt;
+    }
+    black_box(&s.out);
+}
+
+fn bench_sph(c: &mut Criterion) {
+    let params = SphParams::default();
+    let spacing = (core::f32::consts::PI * (params.kappa * params.h).powi(2) / 20.0).sqrt();
+    let mut g = c.benchmark_group("controller/sph-obs");
+    for &n in &[10usize, 100, 1_000, 10_000, 100_000] {
+        g.throughput(Throughput::Elements(n as u64));
+        if n >= 10_000 {
+            g.sample_size(10);
+        }
+        for search in [NeighborSearch::Grid, NeighborSearch::AllPairs] {
+            if search == NeighborSearch::AllPairs && n > 1_000 {
+                continue;
+            }
+            let name = if search == NeighborSearch::Grid { "grid" } else { "all-pairs" };
+            let mut s = swarm(n, spacing, 1);
+            let mut ctrl = sph_controller(n, search, &s);
+            for _ in 0..3 {
+                step(&mut ctrl, &mut s, params.period);
+            }
+            g.bench_function(BenchmarkId::new(name, n), |b| {
+                b.iter(|| step(&mut ctrl, &mut s, params.period))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_sph);
+criterion_main!(benches);

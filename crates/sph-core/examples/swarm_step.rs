@@ -1,0 +1,44 @@
+//! Drive a swarm of N robots (holonomic stand-in kinematics, no physics) for a number of
+//! control cycles and print the median controller step time.
+//!
+//! `cargo run --release -p sph-core --example swarm_step -- 10000 50`
+
+use std::time::Instant;
+
+use sph_core::prelude::*;
+use sph_core::rng::SplitMix64;
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let n: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1000);
+    let steps: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(50);
+    let params = SphParams::default();
+    // About 20 neighbours inside the kernel's support, as in the benchmark.
+    let spacing = (std::f32::consts::PI * (params.kappa * params.h).powi(2) / 20.0).sqrt();
+    let side = (n as f64).sqrt().ceil() as usize;
+    let mut rng = SplitMix64::new(1);
+    let mut robots: Vec<RobotObservation> = (0..n)
+        .map(|i| {
+            let p = Vector::new((i % side) as Real, (i / side) as Real) * spacing;
+            RobotObservation::new(
+                p + Vector::new(rng.uniform(-0.06, 0.06), rng.uniform(-0.06, 0.06)),
+                rng.uniform(-3.1, 3.1),
+            )
+        })
+        .collect();
+    let targets: Vec<Vector> = robots.iter().map(|r| r.position).collect();
+    let mut ctrl = SphController::new(params, n).expect("default parameters are valid");
+    let mut out = vec![Command::default(); n];
+    let mut times = Vec::with_capacity(steps);
+    for _ in 0..steps {
+        let t = Instant::now();
+        ctrl.step(&Observation::new(&robots, Targets::PerRobot(&targets)), &mut out).expect("finite input");
+        times.push(t.elapsed().as_secs_f64());
+        for (r, o) in robots.iter_mut().zip(&out) {
+            r.position += o.velocity * params.period;
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    let med = times[times.len() / 2];
+    println!("N = {n}: median step {:.3} ms ({:.1} ns per robot)", med * 1e3, med * 1e9 / n as f64);
+}

@@ -1,0 +1,378 @@
+//! The indirect collision detector (paper eq. 11–12) and the swarm's shared memory of
+//! collision points.
+//!
+//! A robot cannot see obstacles. It infers a collision from the gap between the speed it was
+//! commanded and the speed it was observed to move at:
+//!
+//! ```text
+//! v'_i  = (q_i(t) − q_i(t − Δt)) / Δt                                   (eq. 11)
+//! I_i  ← max(0, I_i + | ‖v_i^cmd‖ − ‖v'_i‖ | / V_max − ζ)               (eq. 12, clamped)
+//! I_i ≥ I_thr  ⇒  record c = q_i(t) in the shared list, I_i ← 0
+//! ```
+//!
+//! The clamp at zero is not in the paper but is required: without it, good tracking drives
+//! the integral ever more negative and nothing can be detected after a while of free
+//! running (paper.md §1.2 E10). It can still be switched off, for study.
+
+use alloc::vec::Vec;
+
+use crate::error::{CoreError, check};
+use crate::math::{Real, Vector, sqrt};
+
+/// How the tracking gap of eq. 12 is measured.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum GapMeasure {
+    /// The paper: difference of speeds, `| ‖v_cmd‖ − ‖v'‖ |`. Blind to a robot sliding along
+    /// a wall at nearly its commanded speed.
+    #[default]
+    Speed,
+    /// Extension: norm of the velocity difference, `‖v_cmd − v'‖`. Also sees a slide (the
+    /// direction changes even when the speed does not).
+    Velocity,
+}
+
+/// Which command the detector compares the observed motion with (paper.md §6 item 5).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum DetectorCommand {
+    /// The controller's velocity of the previous cycle after V_max saturation (the paper's
+    /// v_i of eq. 9).
+    #[default]
+    Saturated,
+    /// The velocity the previous cycle's wheel speeds produce (after wheel saturation). Equal
+    /// to `Saturated` whenever the wheels do not saturate.
+    Achieved,
+}
+
+/// Where a detected collision point is placed (paper.md §6 item 6).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum PointPlacement {
+    /// The paper: the detecting robot's effective centre at detection time.
+    #[default]
+    RobotCentre,
+    /// Extension: the estimated contact, `ahead` metres in front of the effective centre along
+    /// the last commanded direction (the robot centre when the command was zero).
+    Ahead {
+        /// Distance ahead of the effective centre, m. Typical: the cap radius, 0.0225.
+        ahead: Real,
+    },
+}
+
+/// Parameters of the detector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct DetectorParams {
+    /// Detection on or off (off = the plain SPH controller of Pac et al.).
+    pub enabled: bool,
+    /// Threshold I_thr of the integral, dimensionless (cycles × normalised gap). Typical
+    /// 1–5; default 2.0 (paper.md §1.4 [S]: a stalled robot is detected after
+    /// ⌈I_thr/(1 − ζ)⌉ = 3 cycles).
+    pub threshold: Real,
+    /// Tolerance ζ subtracted each cycle, dimensionless (fraction of V_max). Must exceed the
+    /// normal tracking error. Typical 0.1–0.5; default 0.3 (paper.md §1.4 [S]).
+    pub zeta: Real,
+    /// Clamp the integral at zero (required for detection after free running; paper.md §6
+    /// item 4).
+    pub clamp: bool,
+    /// How the gap is measured.
+    pub gap: GapMeasure,
+    /// Which command is compared.
+    pub command: DetectorCommand,
+    /// Where the point is placed.
+    pub placement: PointPlacement,
+    /// Optional guard against robot–robot jams (paper.md §1.4, off by default): a detection
+    /// is ignored while another robot's effective centre lies within this distance (m) and
+    /// ahead of the commanded direction (within ±60°). Typical 2r + 5 mm = 0.05.
+    pub jam_guard: Option<Real>,
+}
+
+impl Default for DetectorParams {
+    fn default() -> Self {
+        DetectorParams {
+            enabled: true,
+            threshold: 2.0,
+            zeta: 0.3,
+            clamp: true,
+            gap: GapMeasure::Speed,
+            command: DetectorCommand::Saturated,
+            placement: PointPlacement::RobotCentre,
+            jam_guard: None,
+        }
+    }
+}
+
+impl DetectorParams {
+    /// Reject non-finite or out-of-range values, naming the field.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        check("detector.threshold", self.threshold, self.threshold > 0.0, "> 0")?;
+        check("detector.zeta", self.zeta, (0.0..1.0).contains(&self.zeta), "in [0, 1)")?;
+        if let PointPlacement::Ahead { ahead } = self.placement {
+            check("detector.placement.ahead", ahead, ahead >= 0.0, ">= 0 m")?;
+        }
+        if let Some(g) = self.jam_guard {
+            check("detector.jam_guard", g, g > 0.0, "> 0 m")?;
+        }
+        Ok(())
+    }
+
+    /// Cycles until a robot that commands V_max but does not move is detected:
+    /// ⌈I_thr / (1 − ζ)⌉.
+    pub fn stall_cycles(&self) -> u32 {
+        let c = self.threshold / (1.0 - self.zeta);
+        let f = c as u32;
+        if (f as Real) < c { f + 1 } else { f }
+    }
+}
+
+/// Bounds on the shared memory of collision points.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct MemoryParams {
+    /// Merge radius, m: a new point closer than this to a stored one is not stored (the
+    /// stored one already represents it). `None` (the paper): every point is kept. Typical
+    /// 0.005–0.02. With a merge radius ε the stored points are ε apart, so a bounded field
+    /// holds a bounded number of points.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub merge_radius: Option<Real>,
+    /// Hard cap on the number of points; the oldest is dropped when full. `None`: no cap.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub max_points: Option<usize>,
+}
+
+impl MemoryParams {
+    /// Reject non-finite or out-of-range values, naming the field.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        if let Some(r) = self.merge_radius {
+            check("memory.merge_radius", r, r > 0.0, "> 0 m")?;
+        }
+        if self.max_points == Some(0) {
+            return Err(CoreError::invalid("memory.max_points", 0.0, ">= 1"));
+        }
+        Ok(())
+    }
+}
+
+/// The swarm's shared list of collision points (eq. 13 sums over all of them for every
+/// robot).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CollisionMemory {
+    points: Vec<Vector>,
+    params: MemoryParams,
+    /// Bumped whenever the point set changes.
+    revision: u64,
+}
+
+impl CollisionMemory {
+    /// An empty memory.
+    pub fn new(params: MemoryParams) -> Self {
+        CollisionMemory { points: Vec::new(), params, revision: 0 }
+    }
+
+    /// Store a point (subject to merging and the cap). Returns whether it was stored.
+    pub fn insert(&mut self, c: Vector) -> bool {
+        if let Some(r) = self.params.merge_radius {
+            let r2 = r * r;
+            if self.points.iter().any(|p| (p - c).norm_squared() < r2) {
+                return false;
+            }
+        }
+        if let Some(cap) = self.params.max_points
+            && self.points.len() >= cap
+        {
+            self.points.remove(0);
+        }
+        self.points.push(c);
+        self.revision += 1;
+        true
+    }
+
+    /// The stored points, oldest first, m.
+    pub fn points(&self) -> &[Vector] {
+        &self.points
+    }
+
+    /// A counter that changes whenever the point set does.
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    /// Forget every point.
+    pub fn clear(&mut self) {
+        self.points.clear();
+        self.revision += 1;
+    }
+}
+
+/// Per-robot detector state.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DetectorState {
+    /// The collision integral I_i.
+    pub integral: Real,
+    /// The effective centre at the previous cycle (`None` before the first cycle, or after the
+    /// robot was inactive).
+    pub prev_q: Option<Vector>,
+    /// The command compared with the motion of the coming cycle, m/s.
+    pub prev_cmd: Vector,
+}
+
+/// One detector update for one robot. Returns the observed velocity v' (zero on the first
+/// cycle) and whether the threshold was crossed (the caller records the point and may veto
+/// it with the jam guard).
+#[inline]
+pub fn update(p: &DetectorParams, s: &mut DetectorState, q: Vector, dt: Real, v_max: Real) -> (Vector, bool) {
+    let Some(prev) = s.prev_q else {
+        s.prev_q = Some(q);
+        return (Vector::zeros(), false);
+    };
+    let v_obs = (q - prev) / dt;
+    s.prev_q = Some(q);
+    if !p.enabled {
+        return (v_obs, false);
+    }
+    let gap = match p.gap {
+        GapMeasure::Speed => (sqrt(s.prev_cmd.norm_squared()) - sqrt(v_obs.norm_squared())).abs(),
+        GapMeasure::Velocity => sqrt((s.prev_cmd - v_obs).norm_squared()),
+    };
+    s.integral += gap / v_max - p.zeta;
+    if p.clamp && s.integral < 0.0 {
+        s.integral = 0.0;
+    }
+    if s.integral >= p.threshold {
+        s.integral = 0.0;
+        (v_obs, true)
+    } else {
+        (v_obs, false)
+    }
+}
+
+/// Where to record a detection made by a robot with effective centre `q` and last command
+/// `cmd`.
+#[inline]
+pub fn place(p: &DetectorParams, q: Vector, cmd: Vector) -> Vector {
+    match p.placement {
+        PointPlacement::RobotCentre => q,
+        PointPlacement::Ahead { ahead } => {
+            let n = sqrt(cmd.norm_squared());
+            if n > 1e-6 { q + cmd * (ahead / n) } else { q }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stalled_robot_detected_after_expected_cycles() {
+        for &(thr, zeta) in &[(2.0, 0.3), (1.0, 0.1), (5.0, 0.5), (3.0, 0.0)] {
+            let p = DetectorParams { threshold: thr, zeta, ..Default::default() };
+            let mut s = DetectorState::default();
+            let q = Vector::new(0.3, 0.3);
+            update(&p, &mut s, q, 0.1, 0.2);
+            let mut hit = None;
+            for k in 1..=100u32 {
+                s.prev_cmd = Vector::new(0.2, 0.0);
+                if update(&p, &mut s, q, 0.1, 0.2).1 {
+                    hit = Some(k);
+                    break;
+                }
+            }
+            assert_eq!(hit, Some(p.stall_cycles()), "I_thr={thr} ζ={zeta}");
+        }
+    }
+
+    #[test]
+    fn tracking_error_below_zeta_never_detected() {
+        let p = DetectorParams::default();
+        let mut s = DetectorState::default();
+        let mut q = Vector::new(0.0, 0.0);
+        update(&p, &mut s, q, 0.1, 0.2);
+        for k in 0..10_000 {
+            let cmd = Vector::new(0.2, 0.0);
+            s.prev_cmd = cmd;
+            // Moves at a speed that lags by 0.29·V_max (just under ζ), alternating sign.
+            let err: Real = if k % 2 == 0 { 0.29 } else { -0.29 } * 0.2;
+            q += Vector::new(0.2 - err.abs(), 0.0) * 0.1;
+            let (v, hit) = update(&p, &mut s, q, 0.1, 0.2);
+            assert!(!hit, "false detection at cycle {k}");
+            assert!((v.x - (0.2 - err.abs())).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn velocity_gap_sees_slides_speed_gap_does_not() {
+        let speed = DetectorParams::default();
+        let vel = DetectorParams { gap: GapMeasure::Velocity, ..Default::default() };
+        for (p, expect) in [(speed, false), (vel, true)] {
+            let mut s = DetectorState::default();
+            let mut q = Vector::zeros();
+            update(&p, &mut s, q, 0.1, 0.2);
+            let mut hit = false;
+            for _ in 0..20 {
+                // Commanded diagonally into a wall along x; slides along it at the same speed.
+                s.prev_cmd = Vector::new(0.1414, 0.1414);
+                q += Vector::new(0.2, 0.0) * 0.1;
+                hit |= update(&p, &mut s, q, 0.1, 0.2).1;
+            }
+            assert_eq!(hit, expect, "{:?}", p.gap);
+        }
+    }
+
+    #[test]
+    fn unclamped_integral_goes_negative_and_misses_later_stalls() {
+        let p = DetectorParams { clamp: false, ..Default::default() };
+        let mut s = DetectorState::default();
+        let mut q = Vector::zeros();
+        update(&p, &mut s, q, 0.1, 0.2);
+        for _ in 0..100 {
+            s.prev_cmd = Vector::new(0.2, 0.0);
+            q += Vector::new(0.02, 0.0);
+            update(&p, &mut s, q, 0.1, 0.2);
+        }
+        assert!(s.integral < -20.0);
+        for _ in 0..10 {
+            s.prev_cmd = Vector::new(0.2, 0.0);
+            assert!(!update(&p, &mut s, q, 0.1, 0.2).1);
+        }
+    }
+
+    #[test]
+    fn memory_merges_and_caps() {
+        let mut m = CollisionMemory::new(MemoryParams { merge_radius: Some(0.01), max_points: Some(3) });
+        assert!(m.insert(Vector::new(0.0, 0.0)));
+        assert!(!m.insert(Vector::new(0.005, 0.0)));
+        assert!(m.insert(Vector::new(0.02, 0.0)));
+        assert!(m.insert(Vector::new(0.04, 0.0)));
+        assert!(m.insert(Vector::new(0.06, 0.0)));
+        assert_eq!(m.points().len(), 3);
+        assert_eq!(m.points()[0], Vector::new(0.02, 0.0));
+        let mut free = CollisionMemory::new(MemoryParams::default());
+        for _ in 0..5 {
+            free.insert(Vector::zeros());
+        }
+        assert_eq!(free.points().len(), 5);
+    }
+
+    #[test]
+    fn placement_ahead() {
+        let p = DetectorParams { placement: PointPlacement::Ahead { ahead: 0.02 }, ..Default::default() };
+        let c = place(&p, Vector::new(1.0, 1.0), Vector::new(0.0, 0.2));
+        assert!((c - Vector::new(1.0, 1.02)).norm() < 1e-6);
+        assert_eq!(place(&p, Vector::new(1.0, 1.0), Vector::zeros()), Vector::new(1.0, 1.0));
+    }
+
+    #[test]
+    fn validation_names_fields() {
+        let e = DetectorParams { zeta: 1.5, ..Default::default() }.validate().unwrap_err();
+        assert!(matches!(e, CoreError::InvalidParameter { field: "detector.zeta", .. }));
+        let e = DetectorParams { threshold: Real::NAN, ..Default::default() }.validate().unwrap_err();
+        assert!(matches!(e, CoreError::InvalidParameter { field: "detector.threshold", .. }));
+    }
+}

@@ -1,0 +1,65 @@
+//! The error type of sph-core.
+
+use alloc::string::String;
+
+/// Everything that can go wrong in sph-core.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum CoreError {
+    /// A parameter is non-finite or outside its valid range.
+    #[error("invalid parameter `{field}` = {value}: expected {expected}")]
+    InvalidParameter {
+        /// The parameter's field name, as in the parameter struct.
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What was expected, in words ("> 0", "in [0, 1)", ...).
+        expected: &'static str,
+    },
+    /// An input value (position, heading, goal, ...) is NaN or infinite.
+    #[error("non-finite input: {what} of robot {index} is {value}")]
+    NonFiniteInput {
+        /// Which input ("position", "heading", "goal", ...).
+        what: &'static str,
+        /// The robot (or goal) index.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// Two slices that must have the same length do not.
+    #[error("length mismatch: {what} has {got} entries, expected {expected}")]
+    LengthMismatch {
+        /// Which input.
+        what: &'static str,
+        /// Its length.
+        got: usize,
+        /// The expected length.
+        expected: usize,
+    },
+    /// Parameters of one controller were given to another.
+    #[error("parameters do not belong to controller `{controller}`")]
+    ParamsMismatch {
+        /// The controller that was to be built.
+        controller: &'static str,
+    },
+    /// A controller name that is not known.
+    #[error("unknown controller `{0}`: expected one of sph-obs, sph-obs-paper, sph, rvo, bound")]
+    UnknownController(String),
+}
+
+impl CoreError {
+    /// Shorthand for [`CoreError::InvalidParameter`].
+    pub fn invalid(field: &'static str, value: impl Into<f64>, expected: &'static str) -> Self {
+        CoreError::InvalidParameter { field, value: value.into(), expected }
+    }
+}
+
+/// Check that `value` is finite and satisfies `ok`, else name `field` in the error.
+pub(crate) fn check(
+    field: &'static str,
+    value: crate::Real,
+    ok: bool,
+    expected: &'static str,
+) -> Result<(), CoreError> {
+    if value.is_finite() && ok { Ok(()) } else { Err(CoreError::invalid(field, value, expected)) }
+}

@@ -1,0 +1,960 @@
+//! The SPH swarm controller with indirect obstacle detection (paper eq. 1–14).
+//!
+//! Each robot is an SPH particle at its effective centre `q_i` with a velocity state `v_i`.
+//! Per control cycle (Δt):
+//!
+//! ```text
+//! ρ_i   = Σ_j m W(R_ij)                                                  (eq. 2)
+//! p_i   = K ρ0 [(ρ_i/ρ0)^γ − 1]                                           (eq. 5)
+//! L_i   = Σ_j (m/ρ_j) (v_j − v_i) ⊗ ∇_i W_ij          (velocity gradient, E3)
+//! σ_i   = −p_i I + μ (L + Lᵀ − f tr(L) I)        (eq. 4, f = 2/3 in the paper)
+//! f_sph = Σ_j m (σ_i/ρ_i² + σ_j/ρ_j²) ∇_i W_ij                              (eq. 3)
+//! f_rep = K_rep Σ_j (q_i − q_j)/‖q_i − q_j‖² W(R_ij)                        (eq. 6)
+//! f_pos = K_p (q_ref − q_i) − K_d v_i                                (eq. 7, sign fixed)
+//! f_obs = K_obs Σ_k (q_i − c_k)/‖q_i − c_k‖² W(‖q_i − c_k‖/h)              (eq. 13)
+//! v_i  ← sat_{V_max}(v_i + (f_sph + f_rep + f_pos + f_obs) Δt)          (eq. 9, 14)
+//! ```
+//!
+//! then the detector of [`crate::detector`] and the conversion of [`crate::kinematics`].
+//!
+//! Every reading the paper leaves open is a named option ([`SphOptions`], [`DetectorParams`],
+//! [`MemoryParams`]); [`SphParams::paper`] sets every option to the paper's reading and
+//! [`SphParams::default`] is the project's working set.
+//!
+//! ## Implementation
+//! Robots are sorted into a uniform cell grid of side κh each step (counting sort, O(N)); the
+//! kernel of each neighbour pair is evaluated once, in a first pass that also builds a
+//! neighbour list; the velocity-gradient/stress pass and the force pass then reuse it. All
+//! buffers are kept between steps: a warm step allocates nothing. [`NeighborSearch::AllPairs`]
+//! keeps the O(N²) form as the reference the grid is tested against.
+
+use alloc::vec::Vec;
+
+use crate::controller::{Command, Controller, Observation, check_out};
+use crate::detector::{self, CollisionMemory, DetectorCommand, DetectorParams, DetectorState, MemoryParams};
+use crate::error::{CoreError, check};
+use crate::grid::CellGrid;
+use crate::kernel::{CutoffRule, Kernel, fast_exp_neg};
+use crate::kinematics::DiffDrive;
+use crate::math::{Real, Vector, clamp_norm, sqrt};
+
+/// Which velocity the PD term damps (paper.md §6 items 2–3).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum Damping {
+    /// `−K_d v_i` on the controller's velocity state (the intended reading).
+    #[default]
+    State,
+    /// `−K_d v'_i` on the observed velocity (eq. 11).
+    Observed,
+    /// The paper's text literally: `−K_d de/dt` with `e = q_ref − q`, i.e. `+K_d v_i`
+    /// (anti-damping; unstable, kept for study).
+    PaperLiteral,
+}
+
+/// The factor on the divergence in the viscous stress (paper.md §6 item 9).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum StressForm {
+    /// The paper's 3-D Newtonian factor 2/3.
+    #[default]
+    Paper,
+    /// The exact 2-D traceless form, factor 1.
+    Traceless2D,
+}
+
+impl StressForm {
+    fn factor(self) -> Real {
+        match self {
+            StressForm::Paper => 2.0 / 3.0,
+            StressForm::Traceless2D => 1.0,
+        }
+    }
+}
+
+/// How neighbours are found.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum NeighborSearch {
+    /// Uniform cell grid of side κh, O(N) at fixed density.
+    #[default]
+    Grid,
+    /// Every pair, O(N²): the reference.
+    AllPairs,
+}
+
+/// The readings of the paper's ambiguities that concern the SPH terms (paper.md §6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct SphOptions {
+    /// Kernel cut-off rule (item 1). Default: distance ≤ κh.
+    pub cutoff: CutoffRule,
+    /// PD damping (items 2–3). Default: `−K_d v` on the controller state.
+    pub damping: Damping,
+    /// Divergence factor in the stress (item 9). Default: the paper's 2/3.
+    pub stress: StressForm,
+    /// Clamp negative pressure to zero (item 9). Default: off, as the paper relies on the
+    /// attraction of negative pressure.
+    pub clamp_negative_pressure: bool,
+    /// Saturate `v_i` at V_max after the Euler step (item 8). Default: on.
+    pub saturate: bool,
+}
+
+impl Default for SphOptions {
+    fn default() -> Self {
+        SphOptions {
+            cutoff: CutoffRule::Distance,
+            damping: Damping::State,
+            stress: StressForm::Paper,
+            clamp_negative_pressure: false,
+            saturate: true,
+        }
+    }
+}
+
+/// Parameters of the SPH controller. Units are SI with the particle mass `m` as the mass unit
+/// (in 2-D, ρ is then in m⁻²; only μ/m matters for the dynamics, so `m = 1` is a free choice).
+///
+/// The paper reports none of its gains. The defaults are set B of the project's prototype
+/// study (research notes `prototype-findings.md`), chosen because the smaller kernel of the
+/// dimensional analysis (h = 0.06 m) fails the Barricade: a wide kernel makes a line of
+/// collision points act as one source, so the swarm flows round it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct SphParams {
+    /// Control period Δt, s. Paper: 0.1.
+    pub period: Real,
+    /// Maximum speed V_max of the effective centre, m/s. Paper: 0.2.
+    pub v_max: Real,
+    /// Smoothing length h, m. Typical 0.06–0.3; default 0.25 (set B).
+    pub h: Real,
+    /// Cut-off factor κ (kernel support κh). Paper: 2.
+    pub kappa: Real,
+    /// Particle mass m (mass unit). Default 1.
+    pub mass: Real,
+    /// Rest density ρ0, m⁻² (with m = 1). Default 288 (set B: a hex lattice of spacing
+    /// 0.06 m, as the prototype computed it; [`rest_density_hex`] gives the full-lattice sum).
+    pub rest_density: Real,
+    /// Stiffness K of the equation of state, m²/s² (K = c0²/γ with an artificial sound speed
+    /// c0). Typical 0.006–0.05; default 0.03 (set B).
+    pub stiffness: Real,
+    /// Exponent γ of the Tait equation of state. Paper: 7.
+    pub gamma: Real,
+    /// Viscosity μ, m·(mass unit)/s in 2-D. Typical 0.5–5; default 2 (set B).
+    pub viscosity: Real,
+    /// Inter-robot repulsion gain K_rep (eq. 6), m⁴/s² per mass unit. Default 6.77e-3
+    /// (set B: 1.3e-3 at h = 0.06 rescaled by (h/0.06)²).
+    pub k_rep: Real,
+    /// Position gain K_p, s⁻². Typical 0.5–4; default 3.0 (set B).
+    pub k_p: Real,
+    /// Damping gain K_d, s⁻¹. Typical 1–4; default 2.0 (set B).
+    pub k_d: Real,
+    /// Obstacle-point repulsion gain K_obs (eq. 13), m⁴/s². Default 1.736e-2 (set B: 1e-3 at
+    /// h = 0.06 rescaled by (h/0.06)²).
+    pub k_obs: Real,
+    /// Extension: a separate smoothing length for the obstacle term, m. `None` (the paper):
+    /// the same h.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub h_obs: Option<Real>,
+    /// Extension: cap on ‖f_obs‖, m/s². `None` (the paper): no cap.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub max_obs_accel: Option<Real>,
+    /// Regulariser of the 1/r of eq. 6, m: r ← max(r, r_min). Default 0.001 (paper.md §6
+    /// item 7).
+    pub r_min_rep: Real,
+    /// Regulariser of the 1/r of eq. 13, m. Default 0.005 (paper.md §6 item 7).
+    pub r_min_obs: Real,
+    /// Robot (cap) radius r, m. The paper's robots carry a 45 mm cap: 0.0225.
+    pub robot_radius: Real,
+    /// The indirect collision detector (eq. 11–12).
+    pub detector: DetectorParams,
+    /// Bounds on the shared collision-point memory.
+    pub memory: MemoryParams,
+    /// Readings of the paper's ambiguities.
+    pub options: SphOptions,
+    /// Neighbour search.
+    pub search: NeighborSearch,
+    /// Differential-drive model (eq. 15).
+    pub drive: DiffDrive,
+}
+
+impl Default for SphParams {
+    fn default() -> Self {
+        SphParams {
+            period: 0.1,
+            v_max: 0.2,
+            h: 0.25,
+            kappa: 2.0,
+            mass: 1.0,
+            rest_density: 288.0,
+            stiffness: 0.03,
+            gamma: 7.0,
+            viscosity: 2.0,
+            k_rep: 6.77e-3,
+            k_p: 3.0,
+            k_d: 2.0,
+            k_obs: 1.736e-2,
+            h_obs: None,
+            max_obs_accel: None,
+            r_min_rep: 0.001,
+            r_min_obs: 0.005,
+            robot_radius: 0.0225,
+            detector: DetectorParams::default(),
+            memory: MemoryParams::default(),
+            options: SphOptions::default(),
+            search: NeighborSearch::Grid,
+            drive: DiffDrive::TOIO,
+        }
+    }
+}
+
+impl SphParams {
+    /// The project's gains with every option at the paper's own reading (paper.md §6): the
+    /// reproduction run (`sph-obs-paper`).
+    pub fn paper() -> Self {
+        SphParams {
+            h_obs: None,
+            max_obs_accel: None,
+            detector: DetectorParams::default(),
+            memory: MemoryParams::default(),
+            options: SphOptions::default(),
+            ..Self::default()
+        }
+    }
+
+    /// The plain SPH controller of Pac et al. (paper eq. 8): these parameters with the
+    /// detector, and so the obstacle term, switched off.
+    pub fn without_detection(mut self) -> Self {
+        self.detector.enabled = false;
+        self
+    }
+
+    /// Reject non-finite or out-of-range values; the error names the field.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        check("period", self.period, self.period > 0.0, "> 0 s")?;
+        check("v_max", self.v_max, self.v_max > 0.0, "> 0 m/s")?;
+        check("h", self.h, self.h > 0.0, "> 0 m")?;
+        check("kappa", self.kappa, self.kappa > 0.0, "> 0")?;
+        check("mass", self.mass, self.mass > 0.0, "> 0")?;
+        check("rest_density", self.rest_density, self.rest_density > 0.0, "> 0 m^-2")?;
+        check("stiffness", self.stiffness, self.stiffness >= 0.0, ">= 0 m^2/s^2")?;
+        check("gamma", self.gamma, self.gamma >= 1.0, ">= 1")?;
+        check("viscosity", self.viscosity, self.viscosity >= 0.0, ">= 0")?;
+        check("k_rep", self.k_rep, self.k_rep >= 0.0, ">= 0")?;
+        check("k_p", self.k_p, self.k_p >= 0.0, ">= 0 s^-2")?;
+        check("k_d", self.k_d, self.k_d >= 0.0, ">= 0 s^-1")?;
+        check("k_obs", self.k_obs, self.k_obs >= 0.0, ">= 0")?;
+        if let Some(h) = self.h_obs {
+            check("h_obs", h, h > 0.0, "> 0 m")?;
+        }
+        if let Some(a) = self.max_obs_accel {
+            check("max_obs_accel", a, a > 0.0, "> 0 m/s^2")?;
+        }
+        check("r_min_rep", self.r_min_rep, self.r_min_rep > 0.0, "> 0 m")?;
+        check("r_min_obs", self.r_min_obs, self.r_min_obs > 0.0, "> 0 m")?;
+        check("robot_radius", self.robot_radius, self.robot_radius > 0.0, "> 0 m")?;
+        // The explicit Euler step of the PD loop is stable only for K_d Δt < 2.
+        check("k_d", self.k_d, self.k_d * self.period < 2.0, "< 2 / period (explicit Euler stability)")?;
+        self.detector.validate()?;
+        self.memory.validate()?;
+        self.drive.validate()
+    }
+
+    /// The interaction kernel these parameters define.
+    pub fn kernel(&self) -> Kernel {
+        Kernel::new(self.h, self.kappa, self.options.cutoff)
+    }
+
+    /// The kernel of the obstacle term.
+    pub fn obstacle_kernel(&self) -> Kernel {
+        Kernel::new(self.h_obs.unwrap_or(self.h), self.kappa, self.options.cutoff)
+    }
+
+    /// Magnitudes of the single terms at reference configurations, for checking a parameter
+    /// set by hand (the gains must be rescaled whenever h changes).
+    pub fn reference_accelerations(&self) -> ReferenceAccelerations {
+        let k = self.kernel();
+        let ko = self.obstacle_kernel();
+        let rep = |r: Real| self.k_rep * k.w(r) / r.max(self.r_min_rep);
+        let obs = |r: Real| self.k_obs * ko.w(r) / r.max(self.r_min_obs);
+        ReferenceAccelerations {
+            repulsion_at_contact: rep(2.0 * self.robot_radius),
+            repulsion_at_60mm: rep(0.06),
+            obstacle_at_30mm: obs(0.03),
+            obstacle_at_60mm: obs(0.06),
+            obstacle_at_100mm: obs(0.10),
+            position_at_100mm: self.k_p * 0.1,
+            max_negative_pressure: self.stiffness * self.rest_density,
+        }
+    }
+}
+
+/// What [`SphParams::reference_accelerations`] reports, m/s² (pressure in m/s² × m⁻²).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceAccelerations {
+    /// ‖f_rep‖ from one neighbour whose cap touches (distance 2r).
+    pub repulsion_at_contact: Real,
+    /// ‖f_rep‖ from one neighbour at 60 mm.
+    pub repulsion_at_60mm: Real,
+    /// ‖f_obs‖ from one point at 30 mm.
+    pub obstacle_at_30mm: Real,
+    /// ‖f_obs‖ from one point at 60 mm.
+    pub obstacle_at_60mm: Real,
+    /// ‖f_obs‖ from one point at 100 mm.
+    pub obstacle_at_100mm: Real,
+    /// ‖f_pos‖ at rest 100 mm from the goal.
+    pub position_at_100mm: Real,
+    /// The bound −Kρ0 of the pressure of an under-dense swarm.
+    pub max_negative_pressure: Real,
+}
+
+/// Rest density of an infinite hexagonal lattice of spacing `spacing` (m): `Σ m W` over the
+/// lattice points within the cut-off, including the centre. With h = 0.06, κ = 2 and
+/// spacing 0.06 this is ≈ 320 (research notes paper.md §1.4).
+pub fn rest_density_hex(h: Real, kappa: Real, spacing: Real, mass: Real) -> Real {
+    let k = Kernel::new(h, kappa, CutoffRule::Distance);
+    let rows = (k.cutoff / (spacing * 0.866_025_4)) as i32 + 1;
+    let cols = (k.cutoff / spacing) as i32 + 2;
+    let mut rho = 0.0;
+    for r in -rows..=rows {
+        let y = r as Real * spacing * 0.866_025_4;
+        let shift = if r % 2 == 0 { 0.0 } else { 0.5 * spacing };
+        for c in -cols..=cols {
+            let x = c as Real * spacing + shift;
+            rho += mass * k.w_r2(x * x + y * y);
+        }
+    }
+    rho
+}
+
+/// The per-pair and per-robot force terms of one step, exposed for tests and analysis.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ForceTerms {
+    /// Density ρ_i, m⁻².
+    pub density: Real,
+    /// Pressure p_i.
+    pub pressure: Real,
+    /// f_sph (eq. 3), m/s².
+    pub sph: Vector,
+    /// f_rep (eq. 6), m/s².
+    pub repulsion: Vector,
+    /// f_pos (eq. 7), m/s².
+    pub position: Vector,
+    /// f_obs (eq. 13), m/s².
+    pub obstacle: Vector,
+}
+
+impl ForceTerms {
+    /// The total acceleration (eq. 14).
+    pub fn total(&self) -> Vector {
+        self.sph + self.repulsion + self.position + self.obstacle
+    }
+}
+
+/// Per-step scratch arrays, in cell order.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    px: Vec<Real>,
+    py: Vec<Real>,
+    vx: Vec<Real>,
+    vy: Vec<Real>,
+    rho: Vec<Real>,
+    pressure: Vec<Real>,
+    // σ/ρ² per robot.
+    sxx: Vec<Real>,
+    sxy: Vec<Real>,
+    syy: Vec<Real>,
+    // Velocity gradient accumulators per slot.
+    lxx: Vec<Real>,
+    lxy: Vec<Real>,
+    lyx: Vec<Real>,
+    lyy: Vec<Real>,
+    // Force accumulators per slot.
+    fx: Vec<Real>,
+    fy: Vec<Real>,
+    rx: Vec<Real>,
+    ry: Vec<Real>,
+    // Pair list: each unordered neighbour pair once, as (a, j) with a < j in slot order;
+    // the pairs of slot a are pr_start[a]..pr_start[a + 1]. 8 bytes a pair (j and W), so the
+    // list stays in cache at large N; offsets are recomputed from the positions. `pr` is a
+    // fixed buffer whose length is a high-water mark.
+    pr_start: Vec<u32>,
+    pr: Vec<(u32, Real)>,
+    // Slot of each original robot (u32::MAX if inactive).
+    slot_of: Vec<u32>,
+}
+
+/// The SPH swarm controller; with its detector enabled, the paper's method.
+///
+/// See the [module documentation](self) for the equations. Construct with
+/// [`SphController::new`]; drive it through the [`Controller`] trait.
+#[derive(Debug, Clone)]
+pub struct SphController {
+    params: SphParams,
+    name: &'static str,
+    kernel: Kernel,
+    kernel_obs: Kernel,
+    n: usize,
+    /// Controller velocity state v_i, original order.
+    vel: Vec<Vector>,
+    det: Vec<DetectorState>,
+    memory: CollisionMemory,
+    grid: CellGrid,
+    point_grid: CellGrid,
+    point_grid_rev: Option<u64>,
+    q: Vec<Vector>,
+    /// (sin θ, cos θ) of every robot's heading this step.
+    sc: Vec<(Real, Real)>,
+    v_obs: Vec<Vector>,
+    hits: Vec<bool>,
+    detections: u64,
+    s: Scratch,
+    terms: Vec<ForceTerms>,
+}
+
+/// Below this many collision points the obstacle term scans them all; above, a grid is used.
+const POINT_GRID_THRESHOLD: usize = 48;
+
+impl SphController {
+    /// A controller for `n` robots. Its name is `sph-obs` with the detector on and `sph`
+    /// with it off.
+    ///
+    /// # Errors
+    /// Invalid parameters ([`SphParams::validate`]).
+    pub fn new(params: SphParams, n: usize) -> Result<Self, CoreError> {
+        let name = if params.detector.enabled { "sph-obs" } else { "sph" };
+        Self::with_name(params, n, name)
+    }
+
+    /// As [`SphController::new`] with an explicit name (e.g. `sph-obs-paper`).
+    pub fn with_name(params: SphParams, n: usize, name: &'static str) -> Result<Self, CoreError> {
+        params.validate()?;
+        let mut c = SphController {
+            params,
+            name,
+            kernel: params.kernel(),
+            kernel_obs: params.obstacle_kernel(),
+            n,
+            vel: Vec::new(),
+            det: Vec::new(),
+            memory: CollisionMemory::new(params.memory),
+            grid: CellGrid::new(),
+            point_grid: CellGrid::new(),
+            point_grid_rev: None,
+            q: Vec::new(),
+            sc: Vec::new(),
+            v_obs: Vec::new(),
+            hits: Vec::new(),
+            detections: 0,
+            s: Scratch::default(),
+            terms: Vec::new(),
+        };
+        c.reset();
+        Ok(c)
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SphParams {
+        &self.params
+    }
+
+    /// The controller's velocity state v_i of every robot, m/s.
+    pub fn velocities(&self) -> &[Vector] {
+        &self.vel
+    }
+
+    /// The observed velocities v'_i of the last step (eq. 11), m/s.
+    pub fn observed_velocities(&self) -> &[Vector] {
+        &self.v_obs
+    }
+
+    /// The effective centres of the last step, m.
+    pub fn effective_centres(&self) -> &[Vector] {
+        &self.q
+    }
+
+    /// The collision integrals I_i.
+    pub fn integrals(&self) -> impl Iterator<Item = Real> + '_ {
+        self.det.iter().map(|d| d.integral)
+    }
+
+    /// Number of detections so far (including merged ones that added no point).
+    pub fn detections(&self) -> u64 {
+        self.detections
+    }
+
+    /// The force terms of every robot in the last step (original order).
+    pub fn force_terms(&self) -> &[ForceTerms] {
+        &self.terms
+    }
+
+    /// Add a collision point by hand (e.g. shared from another swarm, or a known hazard).
+    pub fn add_collision_point(&mut self, c: Vector) -> Result<bool, CoreError> {
+        if !crate::math::is_finite(&c) {
+            return Err(CoreError::NonFiniteInput { what: "collision point", index: 0, value: c.x as f64 });
+        }
+        Ok(self.memory.insert(c))
+    }
+
+    /// Overwrite the velocity state (e.g. to start from the robots' current motion).
+    pub fn set_velocities(&mut self, v: &[Vector]) -> Result<(), CoreError> {
+        if v.len() != self.n {
+            return Err(CoreError::LengthMismatch { what: "velocities", got: v.len(), expected: self.n });
+        }
+        for (i, x) in v.iter().enumerate() {
+            if !crate::math::is_finite(x) {
+                return Err(CoreError::NonFiniteInput { what: "velocity", index: i, value: x.x as f64 });
+            }
+        }
+        self.vel.copy_from_slice(v);
+        Ok(())
+    }
+
+    fn pressure(&self, rho: Real) -> Real {
+        let p = &self.params;
+        let ratio = rho / p.rest_density;
+        let pow = if p.gamma == 7.0 {
+            let r2 = ratio * ratio;
+            r2 * r2 * r2 * ratio
+        } else {
+            nalgebra::ComplexField::powf(ratio, p.gamma)
+        };
+        let pr = p.stiffness * p.rest_density * (pow - 1.0);
+        if p.options.clamp_negative_pressure && pr < 0.0 { 0.0 } else { pr }
+    }
+
+    /// Pass 1: the pair list and the density, in slot order. Each unordered pair of
+    /// neighbours is found once (a forward half shell of cells), filtered on the squared
+    /// distance, and its kernel evaluated once in one contiguous (vectorising) loop.
+    fn pass_density(&mut self, count: usize) {
+        let s = &mut self.s;
+        let k = self.kernel;
+        let m = self.params.mass;
+        let mut used = 0usize;
+        s.pr_start.clear();
+        for a in 0..count {
+            s.pr_start.push(used as u32);
+            let pa = Vector::new(s.px[a], s.py[a]);
+            let ranges = match self.params.search {
+                NeighborSearch::Grid => self.grid.half_shell_ranges(a as u32, &pa),
+                NeighborSearch::AllPairs => [(a as u32 + 1, count as u32), (0, 0)],
+            };
+            let total: usize = ranges.iter().map(|&(lo, hi)| hi.saturating_sub(lo) as usize).sum();
+            if s.pr.len() < used + total {
+                let want = (used + total).max(2 * s.pr.len());
+                s.pr.resize(want, (0, 0.0));
+            }
+            // A local slice of exactly the candidate count: no reloads, one bounds check.
+            let out = &mut s.pr[used..used + total];
+            let mut kept = 0usize;
+            for (lo, hi) in ranges {
+                let (lo, hi) = (lo as usize, hi as usize);
+                if lo >= hi {
+                    continue;
+                }
+                for (t, (x, y)) in s.px[lo..hi].iter().zip(&s.py[lo..hi]).enumerate() {
+                    let dx = pa.x - x;
+                    let dy = pa.y - y;
+                    let r2 = dx * dx + dy * dy;
+                    // Branch-free compaction: write always, keep by advancing the index.
+                    out[kept] = ((lo + t) as u32, r2);
+                    kept += usize::from(r2 <= k.cutoff2);
+                }
+            }
+            used += kept;
+        }
+        s.pr_start.push(used as u32);
+        // W from r², in place, once per pair (vectorises).
+        let (alpha, c) = (k.alpha, -k.inv_h2);
+        for (_, w) in s.pr[..used].iter_mut() {
+            *w = alpha * fast_exp_neg(*w * c);
+        }
+        s.rho.clear();
+        s.rho.resize(count, m * k.w0());
+        let rho = &mut s.rho[..count];
+        for a in 0..count {
+            let (b, e) = (s.pr_start[a] as usize, s.pr_start[a + 1] as usize);
+            let mut acc = 0.0;
+            for &(j, w) in &s.pr[b..e] {
+                acc += w;
+                rho[j as usize] += m * w;
+            }
+            rho[a] += m * acc;
+        }
+    }
+
+    /// Pass 2: pressure, velocity gradient and σ/ρ², in slot order.
+    fn pass_stress(&mut self, count: usize) {
+        let m = self.params.mass;
+        let mu = self.params.viscosity;
+        let f = self.params.options.stress.factor();
+        let c_grad = -2.0 * self.kernel.inv_h2;
+        for a in 0..count {
+            let pr = self.pressure(self.s.rho[a]);
+            self.s.pressure[a] = pr;
+        }
+        let s = &mut self.s;
+        for v in [&mut s.lxx, &mut s.lxy, &mut s.lyx, &mut s.lyy] {
+            v.clear();
+            v.resize(count, 0.0);
+        }
+        let (lxx, lxy, lyx, lyy) =
+            (&mut s.lxx[..count], &mut s.lxy[..count], &mut s.lyx[..count], &mut s.lyy[..count]);
+        let (px, py, vx, vy, rho) =
+            (&s.px[..count], &s.py[..count], &s.vx[..count], &s.vy[..count], &s.rho[..count]);
+        for a in 0..count {
+            let (b, e) = (s.pr_start[a] as usize, s.pr_start[a + 1] as usize);
+            let (xa, ya, vxa, vya) = (px[a], py[a], vx[a], vy[a]);
+            let cj = m / rho[a];
+            let (mut axx, mut axy, mut ayx, mut ayy) = (0.0, 0.0, 0.0, 0.0);
+            for &(j, w) in &s.pr[b..e] {
+                let j = j as usize;
+                // ∇_a W_aj = c_grad w (q_a − q_j);  ∇_j W_ja = −∇_a W_aj.
+                let c = c_grad * w;
+                let (gx, gy) = (c * (xa - px[j]), c * (ya - py[j]));
+                let (dvx, dvy) = (vx[j] - vxa, vy[j] - vya);
+                // L_a += (m/ρ_j) (v_j − v_a) ⊗ ∇_a W;  L_j += (m/ρ_a) (v_a − v_j) ⊗ ∇_j W
+                //                                           = (m/ρ_a) (v_j − v_a) ⊗ ∇_a W.
+                let ca = m / rho[j];
+                let (xx, xy, yx, yy) = (dvx * gx, dvx * gy, dvy * gx, dvy * gy);
+                axx += ca * xx;
+                axy += ca * xy;
+                ayx += ca * yx;
+                ayy += ca * yy;
+                lxx[j] += cj * xx;
+                lxy[j] += cj * xy;
+                lyx[j] += cj * yx;
+                lyy[j] += cj * yy;
+            }
+            lxx[a] += axx;
+            lxy[a] += axy;
+            lyx[a] += ayx;
+            lyy[a] += ayy;
+        }
+        for a in 0..count {
+            let (lxx, lxy, lyx, lyy) = (s.lxx[a], s.lxy[a], s.lyx[a], s.lyy[a]);
+            let div = lxx + lyy;
+            let p = s.pressure[a];
+            let sxx = -p + mu * (2.0 * lxx - f * div);
+            let syy = -p + mu * (2.0 * lyy - f * div);
+            let sxy = mu * (lyx + lxy);
+            let inv_r2 = 1.0 / (s.rho[a] * s.rho[a]);
+            s.sxx[a] = sxx * inv_r2;
+            s.sxy[a] = sxy * inv_r2;
+            s.syy[a] = syy * inv_r2;
+        }
+    }
+
+    /// Pass 3: f_sph and f_rep, in slot order; each pair's terms are applied to both robots
+    /// with opposite signs.
+    fn pass_force(&mut self, count: usize) {
+        let m = self.params.mass;
+        let rmin2 = self.params.r_min_rep * self.params.r_min_rep;
+        let c_grad = -2.0 * self.kernel.inv_h2;
+        let s = &mut self.s;
+        for v in [&mut s.fx, &mut s.fy, &mut s.rx, &mut s.ry] {
+            v.clear();
+            v.resize(count, 0.0);
+        }
+        let (ofx, ofy, orx, ory) =
+            (&mut s.fx[..count], &mut s.fy[..count], &mut s.rx[..count], &mut s.ry[..count]);
+        let (px, py) = (&s.px[..count], &s.py[..count]);
+        let (sxx, sxy, syy) = (&s.sxx[..count], &s.sxy[..count], &s.syy[..count]);
+        for a in 0..count {
+            let (b, e) = (s.pr_start[a] as usize, s.pr_start[a + 1] as usize);
+            let (xa, ya) = (px[a], py[a]);
+            let (axx, axy, ayy) = (sxx[a], sxy[a], syy[a]);
+            let (mut fxa, mut fya, mut rxa, mut rya) = (0.0, 0.0, 0.0, 0.0);
+            for &(j, w) in &s.pr[b..e] {
+                let j = j as usize;
+                let (dx, dy) = (xa - px[j], ya - py[j]);
+                let c = m * c_grad * w;
+                let (gx, gy) = (c * dx, c * dy);
+                let (txx, txy, tyy) = (axx + sxx[j], axy + sxy[j], ayy + syy[j]);
+                let (fx, fy) = (txx * gx + txy * gy, txy * gx + tyy * gy);
+                fxa += fx;
+                fya += fy;
+                ofx[j] -= fx;
+                ofy[j] -= fy;
+                let r2 = dx * dx + dy * dy;
+                let cr = w / if r2 > rmin2 { r2 } else { rmin2 };
+                rxa += cr * dx;
+                rya += cr * dy;
+                orx[j] -= cr * dx;
+                ory[j] -= cr * dy;
+            }
+            ofx[a] += fxa;
+            ofy[a] += fya;
+            orx[a] += rxa;
+            ory[a] += rya;
+        }
+    }
+
+    /// f_obs of eq. 13 at `q`.
+    fn obstacle_force(&self, q: Vector) -> Vector {
+        let pts = self.memory.points();
+        if pts.is_empty() || self.params.k_obs == 0.0 {
+            return Vector::zeros();
+        }
+        let k = self.kernel_obs;
+        let rmin2 = self.params.r_min_obs * self.params.r_min_obs;
+        let mut f = Vector::zeros();
+        let mut add = |c: &Vector| {
+            let d = q - c;
+            let r2 = d.norm_squared();
+            if r2 < 1e-12 || r2 > k.cutoff2 {
+                return;
+            }
+            let w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
+            f += d * (w / if r2 > rmin2 { r2 } else { rmin2 });
+        };
+        if self.point_grid_rev.is_some() {
+            for (lo, hi) in self.point_grid.candidate_ranges(&q) {
+                for sl in lo..hi {
+                    add(&pts[self.point_grid.order()[sl as usize] as usize]);
+                }
+            }
+        } else {
+            pts.iter().for_each(add);
+        }
+        let f = f * self.params.k_obs;
+        match self.params.max_obs_accel {
+            Some(cap) => clamp_norm(f, cap),
+            None => f,
+        }
+    }
+
+    /// Whether another robot blocks robot in slot `a` in its commanded direction.
+    fn jammed(&self, a: usize, cmd: Vector, dist: Real) -> bool {
+        let n = sqrt(cmd.norm_squared());
+        if n < 1e-6 {
+            return false;
+        }
+        let u = cmd / n;
+        let s = &self.s;
+        let pa = Vector::new(s.px[a], s.py[a]);
+        let count = s.px.len() as u32;
+        let ranges = match self.params.search {
+            NeighborSearch::Grid if dist <= self.kernel.cutoff => self.grid.candidate_ranges(&pa),
+            _ => [(0, count), (0, 0), (0, 0)],
+        };
+        ranges.iter().any(|&(lo, hi)| {
+            (lo..hi).any(|b| {
+                // The neighbour lies along d = q_b − q_a.
+                let d = Vector::new(s.px[b as usize], s.py[b as usize]) - pa;
+                let r = sqrt(d.norm_squared());
+                b as usize != a && r < dist && d.dot(&u) > 0.5 * r
+            })
+        })
+    }
+}
+
+impl Controller for SphController {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    fn robot_count(&self) -> usize {
+        self.n
+    }
+
+    fn period(&self) -> Real {
+        self.params.period
+    }
+
+    fn drive(&self) -> &DiffDrive {
+        &self.params.drive
+    }
+
+    fn collision_points(&self) -> &[Vector] {
+        self.memory.points()
+    }
+
+    fn reset(&mut self) {
+        let n = self.n;
+        self.vel.clear();
+        self.vel.resize(n, Vector::zeros());
+        self.det.clear();
+        self.det.resize(n, DetectorState::default());
+        self.q.clear();
+        self.q.resize(n, Vector::zeros());
+        self.sc.clear();
+        self.sc.resize(n, (0.0, 1.0));
+        self.v_obs.clear();
+        self.v_obs.resize(n, Vector::zeros());
+        self.hits.clear();
+        self.hits.resize(n, false);
+        self.terms.clear();
+        self.terms.resize(n, ForceTerms::default());
+        self.memory.clear();
+        self.point_grid_rev = None;
+        self.detections = 0;
+        let s = &mut self.s;
+        for v in [
+            &mut s.px,
+            &mut s.py,
+            &mut s.vx,
+            &mut s.vy,
+            &mut s.rho,
+            &mut s.pressure,
+            &mut s.sxx,
+            &mut s.sxy,
+            &mut s.syy,
+        ] {
+            v.clear();
+            v.reserve(n);
+        }
+        s.slot_of.clear();
+        s.slot_of.resize(n, u32::MAX);
+    }
+
+    fn step(&mut self, obs: &Observation<'_>, out: &mut [Command]) -> Result<(), CoreError> {
+        let n = self.n;
+        obs.validate(n)?;
+        check_out(out, n)?;
+        let p = self.params;
+        let dt = p.period;
+
+        // Effective centres, observed velocities and detector integrals (eq. 11–12).
+        for i in 0..n {
+            let r = obs.robots[i];
+            let (sn, cs) = crate::math::sin_cos(r.heading);
+            self.sc[i] = (sn, cs);
+            self.q[i] = r.position + Vector::new(cs, sn) * p.drive.offset;
+            if obs.is_active(i) {
+                let (v, hit) = detector::update(&p.detector, &mut self.det[i], self.q[i], dt, p.v_max);
+                self.v_obs[i] = v;
+                self.hits[i] = hit;
+            } else {
+                self.det[i] = DetectorState::default();
+                self.vel[i] = Vector::zeros();
+                self.v_obs[i] = Vector::zeros();
+                self.hits[i] = false;
+            }
+        }
+
+        // Sort the active robots into cell order.
+        let radius = self.kernel.cutoff;
+        let order_len;
+        {
+            let active = |i: usize| obs.is_active(i);
+            match p.search {
+                NeighborSearch::Grid => {
+                    self.grid.build(&self.q, radius, active);
+                    order_len = self.grid.len();
+                }
+                NeighborSearch::AllPairs => {
+                    // One candidate range holding every active robot in index order.
+                    order_len = (0..n).filter(|&i| active(i)).count();
+                }
+            }
+        }
+        let count = order_len;
+        {
+            let s = &mut self.s;
+            for v in [
+                &mut s.px,
+                &mut s.py,
+                &mut s.vx,
+                &mut s.vy,
+                &mut s.pressure,
+                &mut s.sxx,
+                &mut s.sxy,
+                &mut s.syy,
+            ] {
+                v.clear();
+                v.resize(count, 0.0);
+            }
+            s.slot_of.iter_mut().for_each(|x| *x = u32::MAX);
+            let mut a = 0;
+            let mut place = |i: usize| {
+                s.slot_of[i] = a as u32;
+                s.px[a] = self.q[i].x;
+                s.py[a] = self.q[i].y;
+                s.vx[a] = self.vel[i].x;
+                s.vy[a] = self.vel[i].y;
+                a += 1;
+            };
+            match p.search {
+                NeighborSearch::Grid => self.grid.order().iter().for_each(|&i| place(i as usize)),
+                NeighborSearch::AllPairs => (0..n).filter(|&i| obs.is_active(i)).for_each(&mut place),
+            }
+        }
+
+        self.pass_density(count);
+
+        // Record detections in robot order (deterministic), after the optional jam guard.
+        for i in 0..n {
+            if !self.hits[i] {
+                continue;
+            }
+            let cmd = self.det[i].prev_cmd;
+            if let Some(g) = p.detector.jam_guard
+                && self.jammed(self.s.slot_of[i] as usize, cmd, g)
+            {
+                continue;
+            }
+            self.detections += 1;
+            self.memory.insert(detector::place(&p.detector, self.q[i], cmd));
+        }
+        if self.memory.points().len() > POINT_GRID_THRESHOLD {
+            if self.point_grid_rev != Some(self.memory.revision()) {
+                self.point_grid.build(self.memory.points(), self.kernel_obs.cutoff, |_| true);
+                self.point_grid_rev = Some(self.memory.revision());
+            }
+        } else {
+            self.point_grid_rev = None;
+        }
+
+        self.pass_stress(count);
+        self.pass_force(count);
+
+        // Sum the terms, integrate (eq. 9, 14) and convert (eq. 15).
+        for (i, out_i) in out.iter_mut().enumerate() {
+            let (sn, cs) = self.sc[i];
+            let slot = self.s.slot_of[i];
+            if slot == u32::MAX {
+                *out_i = p.drive.command_sin_cos(sn, cs, Vector::zeros());
+                self.terms[i] = ForceTerms::default();
+                continue;
+            }
+            let a = slot as usize;
+            let q = self.q[i];
+            let damped = match p.options.damping {
+                Damping::State => self.vel[i],
+                Damping::Observed => self.v_obs[i],
+                Damping::PaperLiteral => -self.vel[i],
+            };
+            let terms = ForceTerms {
+                density: self.s.rho[a],
+                pressure: self.s.pressure[a],
+                sph: Vector::new(self.s.fx[a], self.s.fy[a]),
+                repulsion: Vector::new(self.s.rx[a], self.s.ry[a]) * p.k_rep,
+                position: (obs.targets.get(i) - q) * p.k_p - damped * p.k_d,
+                obstacle: if p.detector.enabled { self.obstacle_force(q) } else { Vector::zeros() },
+            };
+            let mut v = self.vel[i] + terms.total() * dt;
+            if p.options.saturate {
+                v = clamp_norm(v, p.v_max);
+            }
+            if !crate::math::is_finite(&v) {
+                // Only reachable with overflowing input (|q| ~ 1e38): stop rather than emit NaN.
+                v = Vector::zeros();
+            }
+            self.vel[i] = v;
+            self.terms[i] = terms;
+            let cmd = p.drive.command_sin_cos(sn, cs, v);
+            self.det[i].prev_cmd = match p.detector.command {
+                DetectorCommand::Saturated => v,
+                DetectorCommand::Achieved => cmd.velocity,
+            };
+            *out_i = cmd;
+        }
+        Ok(())
+    }
+}
