@@ -4,8 +4,8 @@
 
 use proptest::prelude::*;
 use sph_core::detector::DetectorParams;
-use sph_core::prelude::*;
 use sph_core::math::PI;
+use sph_core::prelude::*;
 use sph_core::rng::SplitMix64;
 use sph_core::sph::{ForceTerms, NeighborSearch};
 
