@@ -11,8 +11,10 @@
 
 use std::hint::black_box;
 
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use sph_core::orca::{OrcaSimulator, circle_scenario, pref_velocity_towards};
 use sph_core::prelude::*;
+use sph_core::registry::{ControllerKind, build_default};
 use sph_core::rng::SplitMix64;
 use sph_core::sph::NeighborSearch;
 
@@ -82,5 +84,61 @@ fn bench_sph(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_sph);
+/// The swarm controllers by name at the same density (`rvo`, `bound`; `sph-obs` above).
+fn bench_named(c: &mut Criterion) {
+    let params = SphParams::default();
+    let spacing = (core::f32::consts::PI * (params.kappa * params.h).powi(2) / 20.0).sqrt();
+    for kind in [ControllerKind::Rvo, ControllerKind::Bound] {
+        let mut g = c.benchmark_group(format!("controller/{kind}"));
+        for &n in &[10usize, 100, 1_000, 10_000, 100_000] {
+            g.throughput(Throughput::Elements(n as u64));
+            if n >= 10_000 {
+                g.sample_size(10);
+            }
+            let mut s = swarm(n, spacing, 1);
+            let mut ctrl = build_default(kind, n, 0).expect("default parameters are valid");
+            for _ in 0..3 {
+                step(ctrl.as_mut(), &mut s, params.period);
+            }
+            g.bench_function(BenchmarkId::from_parameter(n), |b| {
+                b.iter(|| step(ctrl.as_mut(), &mut s, params.period))
+            });
+        }
+        g.finish();
+    }
+}
+
+/// `OrcaSimulator::step` on RVO2's Circle example at constant arc spacing (circle radius
+/// 200·N/250), the set-up in which the reference library was timed (research notes rvo2.md
+/// §5: 0.045 ms at N = 100, 0.48 ms at 1,000, 4.5 ms at 10,000, one core). Each sample is one
+/// step from the state after 50 steps (preferred velocities updated every step, as the
+/// example does).
+fn bench_orca_circle(c: &mut Criterion) {
+    let mut g = c.benchmark_group("orca/circle");
+    for &n in &[100usize, 1_000, 10_000] {
+        g.throughput(Throughput::Elements(n as u64));
+        if n >= 10_000 {
+            g.sample_size(20);
+        }
+        let mut sim = circle_scenario(n);
+        let goals: Vec<Vector> = (0..n).map(|i| -sim.position(i)).collect();
+        let prefs = |sim: &mut OrcaSimulator| {
+            for (i, goal) in goals.iter().enumerate() {
+                let v = pref_velocity_towards(*goal, sim.position(i));
+                sim.set_pref_velocity(i, v);
+            }
+        };
+        for _ in 0..50 {
+            prefs(&mut sim);
+            sim.step();
+        }
+        prefs(&mut sim);
+        g.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter_batched_ref(|| sim.clone(), |s| s.step(), BatchSize::LargeInput)
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_sph, bench_named, bench_orca_circle);
 criterion_main!(benches);

@@ -1,7 +1,11 @@
 //! `sph-swarm`: the command-line runner of the project.
 //!
-//! Subcommands are added as the simulator and the toio bridge land; for now it prints the
-//! controllers' default parameters, so a user can see and copy every tunable value.
+//! - `params`: a controller's default parameters, every tunable value with its default;
+//! - `toio`: scan for toio Core Cubes, encode commands and decode notifications by hand.
+
+mod cli {
+    pub mod toio;
+}
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -23,16 +27,29 @@ enum Cmd {
         #[arg(long, default_value = "sph-obs")]
         controller: String,
     },
+    /// Talk to toio Core Cubes, or encode/decode their protocol by hand.
+    Toio(cli::toio::ToioArgs),
 }
 
-fn main() -> Result<()> {
-    let cli = Cli::parse();
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // The whole cause chain on one line each, without a backtrace.
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
     match cli.cmd {
         Cmd::Params { controller } => {
             let kind: ControllerKind = controller.parse()?;
             let params = ControllerParams::defaults_for(kind);
             println!("{}", serde_json::to_string_pretty(&params).context("serialising parameters")?);
         }
+        Cmd::Toio(args) => cli::toio::run(args)?,
     }
     Ok(())
 }
