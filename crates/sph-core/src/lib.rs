@@ -62,6 +62,8 @@ pub use controller::{Command, Contact, Controller, Observation, RobotObservation
 pub use error::CoreError;
 pub use kinematics::{DiffDrive, WheelSpeeds};
 pub use math::{Real, Vector};
+pub use orca::{AgentDefaults, AgentParams, OrcaSimulator};
+pub use rvo::{RvoController, RvoParams};
 pub use sph::{SphController, SphOptions, SphParams};
 
 /// The examples of the workspace README, compiled and run as doctests.

@@ -100,9 +100,6 @@ impl RvoParams {
         check("v_max", self.v_max, self.v_max > 0.0, "> 0 m/s")?;
         check("robot_radius", self.robot_radius, self.robot_radius >= 0.0, ">= 0 m")?;
         check("neighbor_dist", self.neighbor_dist, self.neighbor_dist >= 0.0, ">= 0 m")?;
-        if self.max_neighbors > u32::MAX as usize {
-            return Err(CoreError::invalid("max_neighbors", self.max_neighbors as f64, "<= 4294967295"));
-        }
         check("time_horizon", self.time_horizon, self.time_horizon > 0.0, "> 0 s")?;
         check("time_horizon_obst", self.time_horizon_obst, self.time_horizon_obst > 0.0, "> 0 s")?;
         check("slow_radius", self.slow_radius, self.slow_radius > 0.0, "> 0 m")?;

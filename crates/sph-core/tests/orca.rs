@@ -94,6 +94,8 @@ struct Reference {
     vertices: Vec<RecordedVertex>,
     /// Each agent's obstacle neighbours (vertex ids) before the first step.
     obstacle_neighbors: Vec<Vec<usize>>,
+    /// Each agent's agent neighbours (ids, nearest first) before the first step.
+    agent_neighbors: Vec<Vec<usize>>,
 }
 
 fn hex(s: &str) -> u32 {
@@ -126,6 +128,7 @@ fn load_reference(name: &str) -> Reference {
                 [hex(f[7]), hex(f[8])],
             )),
             "on" => r.obstacle_neighbors.push(f[2..].iter().map(|s| s.parse().expect("id")).collect()),
+            "an" => r.agent_neighbors.push(f[2..].iter().map(|s| s.parse().expect("id")).collect()),
             _ => {}
         }
     }
@@ -299,6 +302,14 @@ fn blocks_matches_rvo2_and_never_penetrates_obstacles() {
     assert_eq!(sim.obstacle_vertex_count(), 16);
     assert_matches(&sim, &reference.snapshots[&0], 0);
 
+    // On the initial grid (spacing 10) many neighbours are at exactly equal distances: the
+    // lists, including the order of the ties, are RVO2's.
+    sim.compute_new_velocities();
+    for (i, want) in reference.agent_neighbors.iter().enumerate() {
+        let got: Vec<usize> = sim.agent_neighbors(i).map(|(id, _)| id).collect();
+        assert_eq!(&got, want, "agent neighbours of agent {i}");
+    }
+
     let mut rng = SplitMix64::new(42);
     let mut step = 0;
     let mut min_clearance = Real::INFINITY;
@@ -333,17 +344,14 @@ fn blocks_matches_rvo2_and_never_penetrates_obstacles() {
     println!("blocks: {step} steps, smallest distance centre-to-edge {min_clearance} m");
 }
 
-/// Obstacles that make RVO2's BSP tree split edges, a non-convex polygon and a two-vertex
-/// segment, with 60 agents crossing among them: the processed vertices (including the split
-/// ones), the obstacle neighbour lists and the trajectories match RVO2 exactly.
-#[test]
-fn obstacle_processing_and_neighbours_match_rvo2() {
-    let reference = load_reference("obstacles.txt");
+/// The polygons of the recorded obstacle runs: a slanted bar, a polygon with a notch (two
+/// reflex vertices), a two-vertex segment, a triangle and a rectangle with a collinear vertex.
+/// Their edge lines cross each other, so RVO2's BSP tree splits edges.
+fn recorded_polygons() -> Vec<Vec<Vector>> {
     let v = Vector::new;
-    let mut sim = OrcaSimulator::new(0.25, blocks_params());
-    let polys: [&[Vector]; 4] = [
-        &[v(-30.0, -5.0), v(30.0, -3.0), v(30.0, 3.0), v(-30.0, 5.0)],
-        &[
+    vec![
+        vec![v(-30.0, -5.0), v(30.0, -3.0), v(30.0, 3.0), v(-30.0, 5.0)],
+        vec![
             v(-10.0, 20.0),
             v(0.0, 12.0),
             v(10.0, 20.0),
@@ -354,18 +362,47 @@ fn obstacle_processing_and_neighbours_match_rvo2() {
             v(-5.0, 30.0),
             v(-10.0, 30.0),
         ],
-        &[v(-20.0, -30.0), v(25.0, -18.0)],
-        &[v(18.0, -40.0), v(40.0, -25.0), v(22.0, -12.0)],
-    ];
-    let mut first = Vec::new();
-    for poly in polys {
-        first.push(sim.add_obstacle(poly).expect("valid"));
-    }
-    assert_eq!(first, [0, 4, 13, 15]);
+        vec![v(-20.0, -30.0), v(25.0, -18.0)],
+        vec![v(18.0, -40.0), v(40.0, -25.0), v(22.0, -12.0)],
+        vec![v(-48.0, 30.0), v(-40.0, 30.0), v(-32.0, 30.0), v(-32.0, 45.0), v(-48.0, 45.0)],
+    ]
+}
+
+/// The recorded obstacle scenario: the polygons, processed, then 60 random agents crossing to
+/// their antipodes and 23 agents starting in contact with every input vertex.
+fn recorded_obstacle_scenario() -> (OrcaSimulator, Vec<Vector>) {
+    let mut sim = OrcaSimulator::new(0.25, blocks_params());
+    let polys = recorded_polygons();
+    let first: Vec<usize> = polys.iter().map(|p| sim.add_obstacle(p).expect("valid")).collect();
+    assert_eq!(first, [0, 4, 13, 15, 18]);
     sim.process_obstacles();
 
+    let mut rng = SplitMix64::new(7);
+    let mut goals = Vec::new();
+    for _ in 0..60 {
+        let x = rng.next_unit() * 100.0 - 50.0;
+        let y = rng.next_unit() * 100.0 - 50.0;
+        sim.add_agent(Vector::new(x, y));
+        goals.push(Vector::new(-x, -y));
+    }
+    for (k, corner) in polys.iter().flatten().enumerate() {
+        let q = corner + Vector::new(((k % 3) as Real - 1.0) * 0.9, ((k % 5) as Real - 2.0) * 0.6);
+        sim.add_agent(q);
+        goals.push(-q);
+    }
+    (sim, goals)
+}
+
+/// The recorded obstacle scenario: the processed vertices (including the ones split off by
+/// the BSP tree), their convexity, links and unit directions, every agent's obstacle
+/// neighbour list, and the trajectories over 600 steps all match RVO2 exactly.
+#[test]
+fn obstacle_processing_and_neighbours_match_rvo2() {
+    let reference = load_reference("obstacles.txt");
+    let (mut sim, goals) = recorded_obstacle_scenario();
+
     assert_eq!(sim.obstacle_vertex_count(), reference.vertices.len());
-    assert!(sim.obstacle_vertex_count() > 18, "the tree split no edge");
+    assert!(sim.obstacle_vertex_count() > 23, "the tree split no edge");
     for (k, (point, next, prev, convex, dir)) in reference.vertices.iter().enumerate() {
         assert_eq!(
             [sim.obstacle_vertex(k).x.to_bits(), sim.obstacle_vertex(k).y.to_bits()],
@@ -378,22 +415,14 @@ fn obstacle_processing_and_neighbours_match_rvo2() {
         let u = sim.obstacle_unit_dir(k);
         assert_eq!([u.x.to_bits(), u.y.to_bits()], *dir, "unit dir of {k}");
     }
-    // The notch of the second polygon is its only reflex part.
+    // The notch of the second polygon is its only reflex part; a collinear vertex is convex.
     assert!(!sim.is_obstacle_vertex_convex(9) && !sim.is_obstacle_vertex_convex(10));
-
-    let mut rng = SplitMix64::new(7);
-    let mut goals = Vec::new();
-    for _ in 0..60 {
-        let x = rng.next_unit() * 100.0 - 50.0;
-        let y = rng.next_unit() * 100.0 - 50.0;
-        sim.add_agent(Vector::new(x, y));
-        goals.push(Vector::new(-x, -y));
-    }
+    assert!(sim.is_obstacle_vertex_convex(19));
     assert_matches(&sim, &reference.snapshots[&0], 0);
 
     // Obstacle neighbours before the first step.
     sim.compute_new_velocities();
-    for i in 0..60 {
+    for i in 0..sim.agent_count() {
         let got: Vec<usize> = sim.obstacle_neighbors(i).map(|(id, _)| id).collect();
         assert_eq!(got, reference.obstacle_neighbors[i], "obstacle neighbours of agent {i}");
         let d: Vec<Real> = sim.obstacle_neighbors(i).map(|(_, d)| d).collect();
@@ -409,6 +438,47 @@ fn obstacle_processing_and_neighbours_match_rvo2() {
             assert_matches(&sim, snap, step as i64);
         }
     }
+}
+
+/// One velocity computation for 1,000 agents scattered within 3 m of every vertex of the
+/// recorded polygons, with random velocities and preferred velocities (in contact, oblique,
+/// at reflex and collinear vertices, on foreign legs ...): every new velocity, line count and
+/// obstacle neighbour count is RVO2's, bit for bit.
+#[test]
+fn obstacle_lines_near_vertices_match_rvo2() {
+    let path = format!("{}/tests/orca_reference/obstacle_lines.txt", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let expected: Vec<(usize, [u32; 2], usize, usize)> = text
+        .lines()
+        .filter(|l| l.starts_with("nv "))
+        .map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            let n = |k: usize| f[k].parse::<usize>().expect("count");
+            (n(1), [hex(f[2]), hex(f[3])], n(4), n(5))
+        })
+        .collect();
+    assert_eq!(expected.len(), 1000);
+
+    let (mut sim, _) = recorded_obstacle_scenario();
+    let corners: Vec<Vector> = recorded_polygons().into_iter().flatten().collect();
+    let mut rng = SplitMix64::new(11);
+    for k in 0..1000 {
+        let c = corners[k % corners.len()];
+        let q = c + Vector::new(rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0));
+        let v = Vector::new(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0));
+        let i = sim.add_agent_with_velocity(q, v);
+        sim.set_pref_velocity(i, Vector::new(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)));
+    }
+    sim.compute_new_velocities();
+    let mut obstacle_lines = 0;
+    for (i, bits, lines, obstacle_neighbors) in expected {
+        let v = sim.new_velocity(i);
+        assert_eq!([v.x.to_bits(), v.y.to_bits()], bits, "agent {i}: {v:?}");
+        assert_eq!(sim.orca_lines(i).len(), lines, "agent {i}");
+        assert_eq!(sim.obstacle_neighbors(i).len(), obstacle_neighbors, "agent {i}");
+        obstacle_lines += sim.obstacle_line_count(i);
+    }
+    assert!(obstacle_lines > 1000, "{obstacle_lines}");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -770,6 +840,31 @@ fn neighbour_search_matches_brute_force() {
         }
     }
     assert!(compared > 10_000, "{compared}");
+}
+
+/// The range is strict (`distSq < neighborDist²`), and once the list is full the range
+/// shrinks to the farthest kept neighbour, again strictly: an agent exactly at either
+/// distance is not a neighbour; among exact ties the earlier one found is kept.
+#[test]
+fn neighbour_range_is_strict_and_shrinks_when_full() {
+    let mut sim = OrcaSimulator::new(0.25, params(4.0, 2, 10.0, 0.1, 1.0));
+    sim.add_agent(Vector::new(0.0, 0.0));
+    sim.add_agent(Vector::new(4.0, 0.0)); // exactly at neighbor_dist: out
+    sim.add_agent(Vector::new(0.0, -3.0));
+    sim.add_agent(Vector::new(-1.0, 0.0));
+    sim.compute_new_velocities();
+    let got: Vec<(usize, Real)> = sim.agent_neighbors(0).collect();
+    assert_eq!(got, [(3, 1.0), (2, 9.0)]);
+
+    // Full list (2): a third agent at exactly the farthest kept distance is not taken.
+    let mut sim = OrcaSimulator::new(0.25, params(10.0, 2, 10.0, 0.1, 1.0));
+    sim.add_agent(Vector::new(0.0, 0.0));
+    sim.add_agent(Vector::new(2.0, 0.0));
+    sim.add_agent(Vector::new(0.0, 3.0));
+    sim.add_agent(Vector::new(-3.0, 0.0));
+    sim.compute_new_velocities();
+    let got: Vec<usize> = sim.agent_neighbors(0).map(|(id, _)| id).collect();
+    assert_eq!(got, [1, 2]);
 }
 
 // ---------------------------------------------------------------------------------------------

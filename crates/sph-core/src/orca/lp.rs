@@ -150,7 +150,13 @@ pub fn linear_program2(
 /// penetration of the agent lines (`num_obst_lines..`) from `begin_line` on, keeping the
 /// obstacle lines (`..num_obst_lines`) hard.
 ///
+/// `begin_line` may be an obstacle line (when the obstacle lines alone are infeasible); as in
+/// RVO2, such a line is then handled with the obstacle lines alone as constraints.
+///
 /// `proj_lines` is scratch space (cleared and refilled; RVO2 allocates it each time).
+///
+/// # Panics
+/// If `num_obst_lines > lines.len()`.
 pub fn linear_program3(
     lines: &[Line],
     num_obst_lines: usize,
@@ -168,7 +174,9 @@ pub fn linear_program3(
             proj_lines.clear();
             proj_lines.extend_from_slice(&lines[..num_obst_lines]);
 
-            for lj in &lines[num_obst_lines..i] {
+            // The agent lines before `i` (none when `i` is an obstacle line: RVO2's loop
+            // `for (j = numObstLines; j < i; ++j)` is then empty).
+            for lj in lines.iter().take(i).skip(num_obst_lines) {
                 let determinant = det(li.direction, lj.direction);
 
                 let point = if determinant.abs() <= RVO_EPSILON {

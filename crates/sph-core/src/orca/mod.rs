@@ -17,8 +17,20 @@
 //! multiply by the reciprocal, `abs`, `absSq` and `det` are written out the same way,
 //! `std::min`/`std::max` keep their NaN behaviour, and [`RVO_EPSILON`] is `1e-5`. With the same
 //! inputs the results are bit-identical to RVO2 compiled without FMA contraction (the default
-//! for x86-64 GCC/Clang without `-march` flags); `tests/orca.rs` checks this against
-//! trajectories recorded from RVO2 itself.
+//! for x86-64 GCC/Clang without `-march` flags); `tests/orca.rs` checks this against runs
+//! recorded from RVO2 itself (the whole 3,441-step Circle example, a Blocks run, obstacles
+//! with split edges, reflex and collinear vertices, and a linearProgram3 crowd).
+//!
+//! Being faithful includes RVO2's own limits, which callers should know:
+//! - ORCA is collision-free only while linearProgram2 is feasible. In dense crowds
+//!   linearProgram3 minimises the penetration instead, and agents do overlap: in RVO2's
+//!   Circle example with 250 agents, by up to 61 % of the radius (0.91 m at step 735; the
+//!   overlaps above 1 % of the radius occur between steps 691 and 1571).
+//! - The new velocity can exceed `max_speed` by rounding: slightly when a line is nearly
+//!   tangent to the speed circle (the discriminant of linearProgram1 cancels), and by up to
+//!   ~8 % in linearProgram3 when two agent lines are nearly antiparallel but just
+//!   outside [`RVO_EPSILON`] (their projected line then lies ~10³ m/s away). Observed: 9 of
+//!   3,200 velocities in an 80-agent crowd, the worst 1.077 × `max_speed`, as in RVO2.
 //!
 //! Where exact agreement with RVO2 is impossible or deliberately not attempted:
 //! - RVO2 may run the per-agent loop under OpenMP; that does not change its results, and this
