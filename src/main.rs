@@ -1,9 +1,15 @@
 //! `sph-swarm`: the command-line runner of the project.
 //!
+//! - `table`: the paper's Table I (four fields × five controllers) in simulation;
+//! - `run`: one scenario with one controller, with results JSON and a Fig. 4 plot;
+//! - `scenarios`: list the built-in fields, check scenario files;
+//! - `bench`: controller step time against swarm size (Fig. 6);
 //! - `params`: a controller's default parameters, every tunable value with its default;
 //! - `toio`: scan for toio Core Cubes, encode commands and decode notifications by hand.
 
 mod cli {
+    pub mod plot;
+    pub mod sim;
     pub mod toio;
 }
 
@@ -21,6 +27,14 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Cmd {
+    /// The paper's Table I: four fields × five controllers, beside the paper's numbers.
+    Table(cli::sim::TableArgs),
+    /// One scenario, one controller.
+    Run(cli::sim::RunArgs),
+    /// List built-in scenarios, or check scenario files.
+    Scenarios(cli::sim::ScenariosArgs),
+    /// Controller step time against swarm size (paper Fig. 6).
+    Bench(cli::sim::BenchArgs),
     /// Print a controller's default parameters as JSON (every field, with its value).
     Params {
         /// Controller name: sph-obs, sph-obs-paper, sph, rvo, bound.
@@ -50,6 +64,10 @@ fn run(cli: Cli) -> Result<()> {
             println!("{}", serde_json::to_string_pretty(&params).context("serialising parameters")?);
         }
         Cmd::Toio(args) => cli::toio::run(args)?,
+        Cmd::Table(a) => cli::sim::run_table(&a)?,
+        Cmd::Run(a) => cli::sim::run_run(&a)?,
+        Cmd::Scenarios(a) => cli::sim::run_scenarios(&a)?,
+        Cmd::Bench(a) => cli::sim::run_bench(&a)?,
     }
     Ok(())
 }

@@ -1,0 +1,198 @@
+//! Robot profiles: how commands reach the wheels and how poses reach the controller.
+//!
+//! Two named profiles:
+//! - `ideal`: wheels follow commands instantly, no latency, exact poses.
+//! - `toio`: the toio SDK for Unity simulator's model (`CubeSimulator.cs`: first-order motor
+//!   with τ = 0.04 s and a 0.15 s command latency), speed commands quantised to whole toio
+//!   speed units (2.814 mm/s each) with the v2.1 firmware's dead zone (|units| < 8 → stop)
+//!   and its 115-unit limit, and poses quantised to mat units (1.3625 mm, `DotPerM = 411/0.560`)
+//!   and whole degrees as the cube reports them (toio.md §10, §3). Optional Gaussian position
+//!   noise (`position_noise`, default 0) is added before the quantisation.
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+use sph_core::Real;
+use sph_core::kinematics::TOIO_SPEED_PER_UNIT;
+
+use crate::error::SimError;
+
+/// Which named profile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ProfileName {
+    /// No lag, no latency, no quantisation, no noise.
+    #[default]
+    Ideal,
+    /// The toio SDK for Unity simulator's model.
+    Toio,
+}
+
+impl ProfileName {
+    /// Both profiles.
+    pub const ALL: [ProfileName; 2] = [ProfileName::Ideal, ProfileName::Toio];
+
+    /// The profile's parameters.
+    pub fn profile(self) -> RobotProfile {
+        match self {
+            ProfileName::Ideal => RobotProfile::IDEAL,
+            ProfileName::Toio => RobotProfile::TOIO,
+        }
+    }
+
+    /// The name as written in files and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ProfileName::Ideal => "ideal",
+            ProfileName::Toio => "toio",
+        }
+    }
+}
+
+impl fmt::Display for ProfileName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for ProfileName {
+    type Err = SimError;
+    fn from_str(s: &str) -> Result<Self, SimError> {
+        match s {
+            "ideal" => Ok(ProfileName::Ideal),
+            "toio" => Ok(ProfileName::Toio),
+            _ => Err(SimError::UnknownProfile(s.to_owned())),
+        }
+    }
+}
+
+/// The robot model's parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotProfile {
+    /// Which named profile these values started from.
+    pub name: ProfileName,
+    /// Wheel separation, m (toio SDK `CubeSimulator.TireWidthM = 0.0266`).
+    pub tread: Real,
+    /// Physical wheel-speed limit, m/s (115 units × 2.814 mm/s ≈ 0.3236; toio.md §10).
+    pub max_wheel_speed: Real,
+    /// First-order motor time constant, s (0 = instant). toio SDK `motorTau = 0.04`.
+    pub motor_tau: Real,
+    /// Delay from sending a command to the wheels acting on it, s. toio SDK `delay = 0.15`.
+    pub latency: Real,
+    /// Quantise wheel commands to whole toio speed units with the dead zone.
+    pub quantise_speed: bool,
+    /// Wheel speed per toio speed unit, m/s (`VMeterOverU`, ≈ 2.814 mm/s).
+    pub speed_per_unit: Real,
+    /// Commands below this many units (in magnitude) stop the wheel (firmware v2.1: 8).
+    pub dead_zone_units: i32,
+    /// Largest command, units (firmware v2.1: 115).
+    pub max_units: i32,
+    /// Standard deviation of Gaussian noise on each measured coordinate, m (0 = none).
+    pub position_noise: Real,
+    /// Quantum of measured positions, m (0 = exact). toio mat unit: 0.560/411 ≈ 1.3625 mm.
+    pub position_quantum: Real,
+    /// Quantum of measured headings, rad (0 = exact). toio reports whole degrees.
+    pub heading_quantum: Real,
+}
+
+/// One toio mat unit, m (toio SDK `DotPerM = 411 / 0.560`; toio.md §10).
+pub const MAT_UNIT: Real = 0.560 / 411.0;
+
+impl RobotProfile {
+    /// No lag, no latency, exact commands and poses.
+    pub const IDEAL: RobotProfile = RobotProfile {
+        name: ProfileName::Ideal,
+        tread: 0.0266,
+        max_wheel_speed: 115.0 * TOIO_SPEED_PER_UNIT,
+        motor_tau: 0.0,
+        latency: 0.0,
+        quantise_speed: false,
+        speed_per_unit: TOIO_SPEED_PER_UNIT,
+        dead_zone_units: 8,
+        max_units: 115,
+        position_noise: 0.0,
+        position_quantum: 0.0,
+        heading_quantum: 0.0,
+    };
+
+    /// The toio SDK for Unity simulator's cube, with toio's command and pose quantisation.
+    pub const TOIO: RobotProfile = RobotProfile {
+        name: ProfileName::Toio,
+        motor_tau: 0.04,
+        latency: 0.15,
+        quantise_speed: true,
+        position_quantum: MAT_UNIT,
+        heading_quantum: sph_core::math::PI / 180.0,
+        ..RobotProfile::IDEAL
+    };
+
+    /// Quantise a wheel-speed command as the toio firmware sees it: whole units, dead zone,
+    /// limit. Without quantisation only the physical limit applies.
+    pub fn quantise_wheel(&self, v: Real) -> Real {
+        if !v.is_finite() {
+            return 0.0;
+        }
+        if self.quantise_speed {
+            let u = (v / self.speed_per_unit).round();
+            let u = u.clamp(-(self.max_units as Real), self.max_units as Real);
+            if u.abs() < self.dead_zone_units as Real { 0.0 } else { u * self.speed_per_unit }
+        } else {
+            v.clamp(-self.max_wheel_speed, self.max_wheel_speed)
+        }
+    }
+
+    /// Quantise a measured coordinate.
+    pub fn quantise_position(&self, x: Real) -> Real {
+        if self.position_quantum > 0.0 {
+            (x / self.position_quantum).round() * self.position_quantum
+        } else {
+            x
+        }
+    }
+
+    /// Quantise a measured heading (result wrapped to `[-π, π)`).
+    pub fn quantise_heading(&self, a: Real) -> Real {
+        let q = if self.heading_quantum > 0.0 {
+            (a / self.heading_quantum).round() * self.heading_quantum
+        } else {
+            a
+        };
+        sph_core::math::wrap_angle(q)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn toio_quantisation_units_dead_zone_and_limit() {
+        let p = RobotProfile::TOIO;
+        let u = TOIO_SPEED_PER_UNIT;
+        assert_eq!(p.quantise_wheel(7.4 * u), 0.0); // rounds to 7 < 8: dead zone
+        assert_eq!(p.quantise_wheel(-7.4 * u), 0.0);
+        assert!((p.quantise_wheel(8.2 * u) - 8.0 * u).abs() < 1e-7);
+        assert!((p.quantise_wheel(71.3 * u) - 71.0 * u).abs() < 1e-6);
+        assert!((p.quantise_wheel(1.0) - 115.0 * u).abs() < 1e-6);
+        assert!((p.quantise_wheel(-1.0) + 115.0 * u).abs() < 1e-6);
+        assert_eq!(p.quantise_wheel(Real::NAN), 0.0);
+        let i = RobotProfile::IDEAL;
+        assert_eq!(i.quantise_wheel(0.01), 0.01);
+        assert!((i.quantise_wheel(1.0) - i.max_wheel_speed).abs() < 1e-7);
+    }
+
+    #[test]
+    fn pose_quantisation() {
+        let p = RobotProfile::TOIO;
+        let x = p.quantise_position(0.4501);
+        assert!(((x / MAT_UNIT) - (x / MAT_UNIT).round()).abs() < 1e-3);
+        assert!((x - 0.4501).abs() <= 0.5 * MAT_UNIT + 1e-7);
+        let a = p.quantise_heading(0.3);
+        assert!((a.to_degrees() - 17.0).abs() < 1e-3, "{}", a.to_degrees());
+        assert_eq!(RobotProfile::IDEAL.quantise_position(0.4501), 0.4501);
+        assert_eq!("toio".parse::<ProfileName>().unwrap(), ProfileName::Toio);
+        assert!("Toio".parse::<ProfileName>().is_err());
+    }
+}

@@ -1,0 +1,172 @@
+//! Trials with the stand-in controller: protocol, observation model, contact hand-out.
+mod common;
+
+use sph_core::{Command, Controller, CoreError, DiffDrive, Observation, Real, Vector};
+use sph_sim::profile::MAT_UNIT;
+use sph_sim::{RobotProfile, Scenario, TrialOptions, run_trial};
+
+fn opts(profile: RobotProfile, seed: u64) -> TrialOptions {
+    TrialOptions { profile, seed, record_trajectory: true }
+}
+
+#[test]
+fn seeker_reaches_the_goal_on_an_empty_field_in_plausible_time() {
+    let mut s = Scenario::builtin("entry").unwrap();
+    s.obstacles.clear();
+    for seed in 0..5 {
+        let mut c = common::Seeker::new(8);
+        let r = run_trial(&s, &mut c, &opts(RobotProfile::IDEAL, seed)).unwrap();
+        assert!(r.success && r.valid, "seed {seed}: {r:?}");
+        // 0.6 m at ≤ 0.2 m/s takes ≥ 2.2 s even for the nearest robot; the P law slows down.
+        let t = r.time_to_goal_s.unwrap();
+        assert!((2.2..8.0).contains(&t), "seed {seed}: {t}");
+        assert_eq!(r.sim_time_s, t);
+        for p in &r.final_positions {
+            assert!(sph_sim::trial::distance(*p, [0.75, 0.45]) <= 0.15);
+        }
+        // Start poses respect the protocol: inside the start square with margins, ≥ 5 cm apart.
+        let start = &r.trajectory.as_ref().unwrap()[0];
+        for (i, p) in start.iter().enumerate() {
+            assert!(
+                p[0] >= 0.0725 - 1e-6
+                    && p[0] <= 0.2275 + 1e-6
+                    && p[1] >= 0.3725 - 1e-6
+                    && p[1] <= 0.5275 + 1e-6,
+                "{p:?}"
+            );
+            for q in &start[i + 1..] {
+                assert!(sph_sim::trial::distance(*p, *q) >= 0.05 - 1e-6);
+            }
+        }
+    }
+}
+
+#[test]
+fn barricade_blocks_a_goal_seeker_for_the_whole_time_limit() {
+    let s = Scenario::builtin("barricade").unwrap();
+    let mut c = common::Seeker::new(8);
+    let r = run_trial(&s, &mut c, &opts(RobotProfile::IDEAL, 1)).unwrap();
+    assert!(r.valid && !r.success);
+    assert!((r.sim_time_s - 100.0).abs() < 1e-9, "{}", r.sim_time_s);
+    assert_eq!(r.trajectory.as_ref().unwrap().len(), 1001);
+    assert!(r.true_contacts >= 1);
+    for p in &r.final_positions {
+        assert!(p[0] < 0.44, "a robot got past the wall: {p:?}");
+    }
+    // The seeker ignores contacts unless it asks for them: no points.
+    assert_eq!(r.collision_points_detected, 0);
+}
+
+#[test]
+fn contacts_are_handed_only_to_controllers_that_use_them() {
+    let s = Scenario::builtin("barricade").unwrap();
+    let mut c = common::Seeker::new(8);
+    c.contacts = true;
+    let r = run_trial(&s, &mut c, &opts(RobotProfile::IDEAL, 1)).unwrap();
+    assert!(r.collision_points_detected > 0);
+    // Contact points lie on the wall's face x = 0.44, between y = 0.20 and 0.70.
+    for p in &r.collision_points {
+        assert!((p[0] - 0.44).abs() < 1e-3 && (0.2 - 1e-3..=0.7 + 1e-3).contains(&p[1]), "{p:?}");
+    }
+}
+
+/// Records what it observes and stands still.
+struct Recorder {
+    drive: DiffDrive,
+    seen: Vec<(Vector, Real)>,
+}
+
+impl Controller for Recorder {
+    fn name(&self) -> &'static str {
+        "recorder"
+    }
+    fn robot_count(&self) -> usize {
+        8
+    }
+    fn period(&self) -> Real {
+        0.1
+    }
+    fn drive(&self) -> &DiffDrive {
+        &self.drive
+    }
+    fn step(&mut self, obs: &Observation<'_>, out: &mut [Command]) -> Result<(), CoreError> {
+        assert!(obs.contacts.is_none(), "contacts handed to a controller that does not use them");
+        self.seen.extend(obs.robots.iter().map(|r| (r.position, r.heading)));
+        out.iter_mut().for_each(|c| *c = Command::default());
+        Ok(())
+    }
+    fn reset(&mut self) {}
+}
+
+#[test]
+fn toio_profile_reports_quantised_poses() {
+    let mut s = Scenario::builtin("entry").unwrap();
+    s.time_limit = 0.5;
+    let mut ideal = Recorder { drive: DiffDrive::TOIO, seen: Vec::new() };
+    let r = run_trial(&s, &mut ideal, &opts(RobotProfile::IDEAL, 4)).unwrap();
+    let start = &r.trajectory.as_ref().unwrap()[0];
+    for (i, p) in start.iter().enumerate() {
+        assert_eq!(ideal.seen[i].0, Vector::new(p[0], p[1]), "ideal: exact positions");
+    }
+    let mut toio = Recorder { drive: DiffDrive::TOIO, seen: Vec::new() };
+    run_trial(&s, &mut toio, &opts(RobotProfile::TOIO, 4)).unwrap();
+    for ((p, h), (pi, hi)) in toio.seen.iter().zip(&ideal.seen) {
+        for v in [p.x, p.y] {
+            let u = v / MAT_UNIT;
+            assert!((u - u.round()).abs() < 1e-2, "{v} is not a whole mat unit");
+        }
+        assert!((p - pi).norm() <= MAT_UNIT, "{p:?} vs {pi:?}");
+        let deg = h.to_degrees();
+        assert!((deg - deg.round()).abs() < 1e-2, "{deg}° is not whole");
+        assert!((h - hi).abs() <= 0.6f32.to_radians() || (h - hi).abs() > 6.0);
+    }
+    // With position noise the readings differ from the noiseless ones.
+    let mut noisy = Recorder { drive: DiffDrive::TOIO, seen: Vec::new() };
+    run_trial(&s, &mut noisy, &opts(RobotProfile { position_noise: 0.003, ..RobotProfile::TOIO }, 4))
+        .unwrap();
+    assert!(noisy.seen.iter().zip(&toio.seen).any(|(a, b)| a.0 != b.0));
+}
+
+#[test]
+fn toio_latency_destabilises_a_small_effective_centre_offset() {
+    // The 0.15 s latency of the toio profile against eq. 15's turn rate ω = v_lat / d: with
+    // d = 12.5 mm a goal seeker oscillates and never settles, with d = 50 mm it arrives.
+    // This documents the model's behaviour for controller tuning (see the crate docs).
+    let mut s = Scenario::builtin("entry").unwrap();
+    s.obstacles.clear();
+    s.time_limit = 20.0;
+    let run = |d: Real, profile: RobotProfile| {
+        let mut c = common::Seeker::new(8);
+        c.drive.offset = d;
+        run_trial(&s, &mut c, &opts(profile, 1)).unwrap().success
+    };
+    assert!(run(0.0125, RobotProfile::IDEAL));
+    assert!(
+        run(0.0125, RobotProfile { latency: 0.0, ..RobotProfile::TOIO }),
+        "lag and quantisation alone are benign"
+    );
+    assert!(!run(0.0125, RobotProfile::TOIO));
+    assert!(run(0.05, RobotProfile::TOIO));
+}
+
+#[test]
+#[ignore = "survey of the registry controllers; run with --ignored --nocapture"]
+fn survey_registry_controllers() {
+    use sph_core::registry::ControllerKind;
+    use sph_sim::ControllerFactory;
+    for prof in [RobotProfile::IDEAL, RobotProfile::TOIO] {
+        for field in sph_sim::scenario::TABLE_I_FIELDS {
+            let s = Scenario::builtin(field).unwrap();
+            for kind in ControllerKind::ALL {
+                let spec = sph_sim::ControllerSpec::for_scenario(kind, &s, field).unwrap();
+                let mut succ = 0;
+                for seed in 0..4 {
+                    let mut c = spec.build(8, seed).unwrap();
+                    let r = run_trial(&s, c.as_mut(), &opts(prof, seed)).unwrap();
+                    succ += r.success as usize;
+                }
+                eprintln!("{:?} {field:14} {kind:14} {succ}/4", prof.name);
+            }
+        }
+    }
+}

@@ -1,0 +1,562 @@
+//! The simulator subcommands: `table` (the paper's Table I), `run` (one scenario, one
+//! controller), `scenarios` (list and check scenario files) and `bench` (the paper's
+//! Fig. 6 step-time study).
+//!
+//! Results files are written atomically; `table` and `run` keep a checkpoint beside the
+//! results file (`FILE.partial.jsonl`, one line per finished trial) and `--resume` continues
+//! from it without redoing finished trials. Progress bars go to stderr, only on a terminal.
+
+use core::fmt::Write as _;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sph_core::registry::ControllerKind;
+use sph_sim::bench::{BenchRow, bench_step};
+use sph_sim::scenario::{BUILTIN_NAMES, TABLE_I_FIELDS};
+use sph_sim::{
+    BatchOptions, Checkpoint, ControllerSpec, Job, ProfileName, Results, RobotProfile, Row, Scenario,
+    TrialOptions, paper, run_batch, run_trial, write_atomic,
+};
+
+use super::plot;
+
+/// Options shared by `table` and `run`: the robot model and physics overrides.
+#[derive(Debug, Clone, Args)]
+pub struct ModelArgs {
+    /// Robot profile: `ideal` (no lag, no latency) or `toio` (τ = 0.04 s, 0.15 s latency,
+    /// quantised speeds and poses). Default: ideal for `table`, the scenario's for `run`.
+    #[arg(long)]
+    pub profile: Option<String>,
+    /// Override the robot–obstacle friction coefficient of every scenario.
+    #[arg(long)]
+    pub friction: Option<f32>,
+    /// Override the profile's command latency, s.
+    #[arg(long)]
+    pub latency: Option<f32>,
+    /// Override the physics substeps per 0.1 s control cycle.
+    #[arg(long)]
+    pub substeps: Option<u32>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// `table`: the paper's Table I, four fields × five controllers.
+#[derive(Debug, Clone, Args)]
+pub struct TableArgs {
+    /// Trials per cell (paper: 50).
+    #[arg(long, default_value_t = 50)]
+    pub trials: usize,
+    /// Base seed: trial k uses seed + k.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write results as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the summary rows as CSV here.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Write one Fig. 4 plot per cell into this directory (`<field>_<controller>.svg`).
+    #[arg(long)]
+    pub plots: Option<PathBuf>,
+    /// Continue an interrupted run from its checkpoint (`<json or csv>.partial.jsonl`).
+    #[arg(long)]
+    pub resume: bool,
+    /// Controllers (comma-separated; default all five).
+    #[arg(long, value_delimiter = ',')]
+    pub controllers: Vec<String>,
+    /// Scenarios (comma-separated names or files; default the four Table I fields).
+    #[arg(long, value_delimiter = ',')]
+    pub scenarios: Vec<String>,
+    /// Robot model and physics overrides.
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// `run`: one scenario, one controller.
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// A built-in scenario name or a path to a `.toml` file.
+    #[arg(long)]
+    pub scenario: String,
+    /// Controller: sph-obs, sph-obs-paper, sph, rvo, bound.
+    #[arg(long)]
+    pub controller: String,
+    /// Trials.
+    #[arg(long, default_value_t = 50)]
+    pub trials: usize,
+    /// Base seed: trial k uses seed + k.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write results as JSON here (same `rows` form as `table`, one row).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Draw Fig. 4 (the first successful trial, else the first) to this `.svg` or `.png`.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Continue an interrupted run from `<json>.partial.jsonl`.
+    #[arg(long)]
+    pub resume: bool,
+    /// Robot model and physics overrides.
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// `scenarios`: list the built-in scenarios, or check scenario files.
+#[derive(Debug, Clone, Args)]
+pub struct ScenariosArgs {
+    /// Validate these files (non-zero exit if any is bad).
+    #[arg(long, num_args = 1..)]
+    pub check: Vec<PathBuf>,
+}
+
+/// `bench`: one controller step against swarm size at fixed density (paper Fig. 6).
+#[derive(Debug, Clone, Args)]
+pub struct BenchArgs {
+    /// Controllers (comma-separated; default sph-obs).
+    #[arg(long, value_delimiter = ',', default_value = "sph-obs")]
+    pub controller: Vec<String>,
+    /// Swarm sizes.
+    #[arg(long, value_delimiter = ',', default_value = "10,30,100,300,1000,3000,10000")]
+    pub robots: Vec<usize>,
+    /// Threads of the pool the step runs in.
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Write rows as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Draw time against N (log axes) to this `.svg` or `.png`.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+fn parse_profile(s: &str) -> Result<ProfileName> {
+    s.parse::<ProfileName>().map_err(anyhow::Error::from)
+}
+
+fn parse_controllers(names: &[String]) -> Result<Vec<ControllerKind>> {
+    if names.is_empty() {
+        return Ok(ControllerKind::ALL.to_vec());
+    }
+    names.iter().map(|n| n.parse::<ControllerKind>().map_err(anyhow::Error::from)).collect()
+}
+
+fn profile_for(model: &ModelArgs, name: ProfileName) -> RobotProfile {
+    let mut p = name.profile();
+    if let Some(l) = model.latency {
+        p.latency = l;
+    }
+    p
+}
+
+fn apply_overrides(s: &mut Scenario, model: &ModelArgs) -> Result<()> {
+    if let Some(f) = model.friction {
+        s.physics.friction = f;
+    }
+    if let Some(n) = model.substeps {
+        s.physics.substeps = n;
+    }
+    s.validate("command line").map_err(anyhow::Error::from)
+}
+
+fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        if t == 0 {
+            bail!("--threads must be at least 1");
+        }
+        b = b.num_threads(t);
+    }
+    b.build().context("starting the thread pool")
+}
+
+fn progress(total: usize, what: &str) -> ProgressBar {
+    let target = if std::io::stderr().is_terminal() {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    };
+    let bar = ProgressBar::with_draw_target(Some(total as u64), target);
+    if let Ok(style) =
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} trials, {elapsed} elapsed, ETA {eta}")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(what.to_owned());
+    bar
+}
+
+struct Plan {
+    specs: Vec<(String, Scenario, ControllerSpec)>,
+    profile: RobotProfile,
+    trials: usize,
+    seed: u64,
+}
+
+impl Plan {
+    fn config(&self, command: &str) -> serde_json::Value {
+        serde_json::json!({
+            "command": command,
+            "sim_version": sph_sim::VERSION,
+            "trials": self.trials,
+            "base_seed": self.seed,
+            "profile": self.profile,
+            "jobs": self.specs.iter().map(|(name, s, c)| serde_json::json!({
+                "scenario": name,
+                "scenario_definition": s,
+                "controller": c.kind.name(),
+                "params": c.params,
+            })).collect::<Vec<_>>(),
+        })
+    }
+
+    fn run(
+        &self,
+        command: &str,
+        checkpoint_of: Option<&Path>,
+        resume: bool,
+        threads: Option<usize>,
+    ) -> Result<(serde_json::Value, Vec<Row>, f64)> {
+        let config = self.config(command);
+        let jobs: Vec<Job<'_>> = self
+            .specs
+            .iter()
+            .map(|(name, s, c)| Job { scenario_name: name.clone(), scenario: s.clone(), controller: c })
+            .collect();
+        let cp = checkpoint_of.map(|p| Checkpoint { path: Checkpoint::path_for(p), resume });
+        if resume && cp.is_none() {
+            bail!("--resume needs a results file (--json or --csv) whose checkpoint to continue");
+        }
+        let opts = BatchOptions {
+            trials: self.trials,
+            base_seed: self.seed,
+            profile: self.profile,
+            record_trajectory: false,
+        };
+        let bar = progress(jobs.len() * self.trials, command);
+        let t0 = Instant::now();
+        let rows =
+            pool(threads)?.install(|| run_batch(&jobs, &opts, &config, cp.as_ref(), &|| bar.inc(1)))?;
+        bar.finish_and_clear();
+        Ok((config, rows, t0.elapsed().as_secs_f64()))
+    }
+
+    /// Re-run the plotted trial of each row with its trajectory (deterministic: same seed,
+    /// same result) and draw it.
+    fn plot_row(&self, row: &Row, path: &Path) -> Result<()> {
+        let Some((_, scenario, spec)) =
+            self.specs.iter().find(|(n, _, c)| *n == row.scenario && c.kind.name() == row.controller)
+        else {
+            return Ok(());
+        };
+        let Some(pick) = row.records.iter().find(|r| r.success).or(row.records.first()) else {
+            return Ok(());
+        };
+        let mut c = sph_sim::ControllerFactory::build(spec, scenario.robots.count, pick.seed)?;
+        let rec = run_trial(
+            scenario,
+            c.as_mut(),
+            &TrialOptions { profile: self.profile, seed: pick.seed, record_trajectory: true },
+        )?;
+        let title = format!(
+            "{} / {} / {} / seed {}: {}",
+            row.scenario,
+            row.controller,
+            self.profile.name,
+            pick.seed,
+            match rec.time_to_goal_s {
+                Some(t) if rec.success => format!("goal in {t:.1} s"),
+                _ => "no success".to_owned(),
+            }
+        );
+        plot::write_trajectories(path, scenario, &rec, &title)
+    }
+}
+
+fn write_results(path: &Path, config: &serde_json::Value, rows: &[Row]) -> Result<()> {
+    let doc = Results { version: sph_sim::VERSION.to_owned(), config: config.clone(), rows: rows.to_vec() };
+    let text = serde_json::to_string_pretty(&doc).context("encoding results")?;
+    write_atomic(path, text.as_bytes())?;
+    Ok(())
+}
+
+fn csv_text(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "scenario,controller,profile,trials,valid_trials,successes,success_rate,mean_time_s,mean_path_length_m,mean_collision_points,mean_true_contacts,min_inter_robot_distance_m,paper_successes,paper_trials,paper_mean_time_s\n",
+    );
+    for r in rows {
+        let p = paper::table_i(&r.controller, &r.scenario)
+            .or_else(|| paper::table_ii(&r.controller, &r.scenario));
+        let opt = |v: Option<f64>| v.map(|t| format!("{t:.4}")).unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{:.4},{},{:.4},{:.3},{:.3},{:.5},{},{},{}",
+            r.scenario,
+            r.controller,
+            r.profile,
+            r.trials,
+            r.valid_trials,
+            r.successes,
+            r.success_rate,
+            opt(r.mean_time_s),
+            r.mean_path_length_m,
+            r.mean_collision_points,
+            r.mean_true_contacts,
+            r.min_inter_robot_distance_m,
+            p.map(|p| p.successes.to_string()).unwrap_or_default(),
+            p.map(|p| p.trials.to_string()).unwrap_or_default(),
+            opt(p.and_then(|p| p.mean_time_s)),
+        );
+    }
+    s
+}
+
+fn cell(successes: usize, trials: usize, time: Option<f64>) -> String {
+    let pct = if trials == 0 { 0.0 } else { 100.0 * successes as f64 / trials as f64 };
+    match time {
+        Some(t) => format!("{successes}/{trials} {pct:.0}% {t:.2}s"),
+        None => format!("{successes}/{trials} {pct:.0}%"),
+    }
+}
+
+/// The table in the paper's layout: one line per controller with our result and one with
+/// the paper's, one column per field.
+pub fn format_table(
+    rows: &[Row],
+    fields: &[String],
+    controllers: &[ControllerKind],
+    heading: &str,
+) -> String {
+    let mut s = String::new();
+    let w = 22;
+    let _ = write!(s, "{heading}\n{:<22}", "");
+    for f in fields {
+        let _ = write!(s, "{f:>w$}");
+    }
+    s.push('\n');
+    for k in controllers {
+        for (label, is_paper) in [("ours", false), ("paper", true)] {
+            let _ = write!(s, "{:<15}{label:<7}", if is_paper { "" } else { k.name() });
+            for f in fields {
+                let text = if is_paper {
+                    paper::table_i(k.name(), f)
+                        .or_else(|| paper::table_ii(k.name(), f))
+                        .map(|p| cell(p.successes as usize, p.trials as usize, p.mean_time_s))
+                        .unwrap_or_else(|| "-".to_owned())
+                } else {
+                    rows.iter()
+                        .find(|r| r.scenario == *f && r.controller == k.name())
+                        .map(|r| {
+                            let c = cell(r.successes, r.trials, r.mean_time_s);
+                            if r.valid_trials < r.trials {
+                                format!("{c} ({} inval.)", r.trials - r.valid_trials)
+                            } else {
+                                c
+                            }
+                        })
+                        .unwrap_or_else(|| "-".to_owned())
+                };
+                let _ = write!(s, "{text:>w$}");
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
+fn load_scenario(name: &str) -> Result<(String, Scenario)> {
+    let s = Scenario::load(name)?;
+    let label = if BUILTIN_NAMES.contains(&name) { name.to_owned() } else { s.name.clone() };
+    Ok((label, s))
+}
+
+/// `table`: run the paper's Table I and print it beside the paper's numbers.
+pub fn run_table(args: &TableArgs) -> Result<()> {
+    let profile_name =
+        args.model.profile.as_deref().map(parse_profile).transpose()?.unwrap_or(ProfileName::Ideal);
+    let profile = profile_for(&args.model, profile_name);
+    let controllers = parse_controllers(&args.controllers)?;
+    let names: Vec<String> = if args.scenarios.is_empty() {
+        TABLE_I_FIELDS.iter().map(|s| s.to_string()).collect()
+    } else {
+        args.scenarios.clone()
+    };
+    let mut specs = Vec::new();
+    let mut fields = Vec::new();
+    for name in &names {
+        let (label, mut s) = load_scenario(name)?;
+        apply_overrides(&mut s, &args.model)?;
+        fields.push(label.clone());
+        for &k in &controllers {
+            specs.push((label.clone(), s.clone(), ControllerSpec::for_scenario(k, &s, name)?));
+        }
+    }
+    let plan = Plan { specs, profile, trials: args.trials, seed: args.seed };
+    let cp_base = args.json.as_deref().or(args.csv.as_deref());
+    let (config, rows, secs) = plan.run("table", cp_base, args.resume, args.model.threads)?;
+    let heading = format!(
+        "Table I: {} trials per cell, seeds {}..{}, profile {} (ours; wall time {secs:.1} s)",
+        args.trials,
+        args.seed,
+        args.seed + args.trials.saturating_sub(1) as u64,
+        profile.name
+    );
+    print!("{}", format_table(&rows, &fields, &controllers, &heading));
+    finish(&config, &rows, args.json.as_deref(), args.csv.as_deref(), cp_base)?;
+    if let Some(dir) = &args.plots {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for r in &rows {
+            plan.plot_row(r, &dir.join(format!("{}_{}.svg", r.scenario, r.controller)))?;
+        }
+    }
+    Ok(())
+}
+
+fn finish(
+    config: &serde_json::Value,
+    rows: &[Row],
+    json: Option<&Path>,
+    csv: Option<&Path>,
+    cp_base: Option<&Path>,
+) -> Result<()> {
+    if let Some(p) = json {
+        write_results(p, config, rows)?;
+    }
+    if let Some(p) = csv {
+        write_atomic(p, csv_text(rows).as_bytes())?;
+    }
+    // The results are safely written: the checkpoint is no longer needed.
+    if let Some(base) = cp_base {
+        let cp = Checkpoint::path_for(base);
+        if cp.exists() {
+            std::fs::remove_file(&cp).with_context(|| format!("removing {}", cp.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// `run`: one scenario and one controller.
+pub fn run_run(args: &RunArgs) -> Result<()> {
+    let kind: ControllerKind = args.controller.parse()?;
+    let (label, mut s) = load_scenario(&args.scenario)?;
+    apply_overrides(&mut s, &args.model)?;
+    let profile_name =
+        args.model.profile.as_deref().map(parse_profile).transpose()?.unwrap_or(s.robots.profile);
+    let profile = profile_for(&args.model, profile_name);
+    let spec = ControllerSpec::for_scenario(kind, &s, &args.scenario)?;
+    let plan = Plan { specs: vec![(label.clone(), s, spec)], profile, trials: args.trials, seed: args.seed };
+    let (config, rows, secs) = plan.run("run", args.json.as_deref(), args.resume, args.model.threads)?;
+    let heading = format!(
+        "{label} / {kind} / profile {}: {} trials (wall time {secs:.1} s)",
+        profile.name, args.trials
+    );
+    print!("{}", format_table(&rows, &[label], &[kind], &heading));
+    if let Some(r) = rows.first() {
+        println!(
+            "mean path {:.3} m, mean collision points {:.1}, mean true contacts {:.1}, min inter-robot distance {:.4} m",
+            r.mean_path_length_m, r.mean_collision_points, r.mean_true_contacts, r.min_inter_robot_distance_m
+        );
+    }
+    finish(&config, &rows, args.json.as_deref(), None, args.json.as_deref())?;
+    if let (Some(path), Some(row)) = (&args.plot, rows.first()) {
+        plan.plot_row(row, path)?;
+    }
+    Ok(())
+}
+
+/// `scenarios`: list built-ins, or validate files.
+pub fn run_scenarios(args: &ScenariosArgs) -> Result<()> {
+    if args.check.is_empty() {
+        for name in BUILTIN_NAMES {
+            let s = Scenario::builtin(name)?;
+            println!(
+                "{name:<18} {:.1} × {:.1} m, {} obstacles, {} robots, profile {}: {}",
+                s.field.width,
+                s.field.height,
+                s.obstacles.len(),
+                s.robots.count,
+                s.robots.profile,
+                s.description
+            );
+        }
+        return Ok(());
+    }
+    let mut bad = 0;
+    for path in &args.check {
+        match Scenario::from_file(path) {
+            Ok(s) => println!("ok: {} ({}, {} obstacles)", path.display(), s.name, s.obstacles.len()),
+            Err(e) => {
+                eprintln!("error: {e}");
+                bad += 1;
+            }
+        }
+    }
+    if bad > 0 {
+        bail!("{bad} of {} scenario files are invalid", args.check.len());
+    }
+    Ok(())
+}
+
+/// `bench`: the Fig. 6 step-time study.
+pub fn run_bench(args: &BenchArgs) -> Result<()> {
+    let kinds = parse_controllers(&args.controller)?;
+    let pool = pool(Some(args.threads))?;
+    let mut rows = Vec::new();
+    println!("{:<15}{:>8}{:>9}{:>16}", "controller", "robots", "threads", "median step");
+    for k in kinds {
+        let params = sph_core::registry::ControllerParams::defaults_for(k);
+        let spec = ControllerSpec { kind: k, params };
+        for &n in &args.robots {
+            if n == 0 {
+                bail!("--robots: sizes must be at least 1");
+            }
+            // A first timing decides how many repeats fit in about 0.5 s (5..=50; at most 5.5 s
+            // of simulated motion, so the swarm's density stays put).
+            let probe = pool.install(|| bench_step(&spec, n, 2, 3))?;
+            let repeats = ((0.5 / probe.max(1e-7)) as usize).clamp(5, 50);
+            let median = pool.install(|| bench_step(&spec, n, 5, repeats))?;
+            println!("{:<15}{n:>8}{:>9}{:>13.3} ms", k.name(), args.threads, median * 1e3);
+            rows.push(BenchRow {
+                controller: k.name().to_owned(),
+                robots: n,
+                threads: args.threads,
+                median_step_s: median,
+                repeats,
+            });
+        }
+    }
+    println!("paper (Fig. 6): about 50 ms per step at 100 robots, single-threaded C#");
+    if let Some(p) = &args.json {
+        let doc = serde_json::json!({
+            "version": sph_sim::VERSION,
+            "config": {"density_pitch_m": sph_sim::bench::PITCH, "threads": args.threads},
+            "rows": rows,
+        });
+        write_atomic(p, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    }
+    if let Some(p) = &args.plot {
+        plot::write_scaling(p, &rows)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_format_has_paper_numbers() {
+        let rows = vec![Row::summarise("entry", "bound", "ideal", vec![])];
+        let t = format_table(&rows, &["entry".into(), "barricade".into()], &[ControllerKind::Bound], "h");
+        assert!(t.contains("50/50 100% 22.73s"), "{t}");
+        assert!(t.contains("37/50 74% 41.34s"), "{t}");
+        assert!(t.contains("0/0 0%"), "{t}");
+        let csv = csv_text(&rows);
+        assert_eq!(csv.lines().count(), 2);
+        assert!(csv.lines().nth(1).unwrap().ends_with(",50,50,22.7300"), "{csv}");
+    }
+}
