@@ -63,7 +63,9 @@ pub enum PointPlacement {
     },
 }
 
-/// Parameters of the detector.
+/// Parameters of the detector. [`DetectorParams::default`] is the paper's detector (every
+/// option at the paper's reading, extensions off); [`crate::sph::SphParams::default`] switches
+/// the project's extensions on ([`GapMeasure::Velocity`], [`StagnationParams`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
@@ -80,7 +82,12 @@ pub struct DetectorParams {
     /// Clamp the integral at zero (required for detection after free running; paper.md §6
     /// item 4).
     pub clamp: bool,
-    /// How the gap is measured.
+    /// How the gap is measured. Paper: [`GapMeasure::Speed`]. The project default
+    /// ([`crate::sph::SphParams::default`]) is the extension [`GapMeasure::Velocity`] (slide
+    /// detection): walls met obliquely (pocket arms, disc flanks) get points too. Measured
+    /// (Table I, ideal, 50 trials; default against the default with `Speed`): Entry 50/50
+    /// 6.14 s (43/50 7.40 s), Dense pillar 50/50 7.76 s (49/50 7.02 s), Barricade 50/50
+    /// 10.13 s (41/50 10.66 s), Pocket maze 50/50 33.9 s (23/50 26.0 s).
     pub gap: GapMeasure,
     /// Which command is compared.
     pub command: DetectorCommand,
@@ -89,7 +96,88 @@ pub struct DetectorParams {
     /// Optional guard against robot–robot jams (paper.md §1.4, off by default): a detection
     /// is ignored while another robot's effective centre lies within this distance (m) and
     /// ahead of the commanded direction (within ±60°). Typical 2r + 5 mm = 0.05.
+    ///
+    /// `None` here and in the paper reading; 0.05 in [`crate::sph::SphParams::default`]: with
+    /// slide detection a robot pushed sideways by its neighbours in a clog (doorway, pillar
+    /// gap) would otherwise record points inside the free passage. Measured (Table I, ideal,
+    /// 50 trials; default against the default with `None`): Entry 50/50 6.14 s (50/50 6.05 s),
+    /// Dense pillar 50/50 7.76 s (50/50 9.29 s), Barricade 50/50 10.13 s (50/50 9.93 s),
+    /// Pocket maze 50/50 33.9 s (50/50 31.4 s), Entry doorway 49/50 9.43 s (48/50 9.66 s);
+    /// `toio` profile Dense pillar 18/20 (5/20).
     pub jam_guard: Option<Real>,
+    /// Extension (not in the paper): the stagnation detector, see [`StagnationParams`].
+    /// `None` (the paper): only the tracking gap of eq. 12 records points.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub stagnation: Option<StagnationParams>,
+}
+
+/// Extension: detection of a robot that hovers in a local minimum of the potential.
+///
+/// **What.** A robot that is still (‖v'_i‖ below `speed`) while it is farther than
+/// `free_radius` from its target accumulates `S_i ← max(0, S_i + 1 − ‖v'_i‖/speed)` per cycle;
+/// when `S_i ≥ cycles` its effective centre is recorded as a (virtual) collision point and
+/// `S_i ← 0`.
+///
+/// **Why.** The detector of eq. 12 only sees a robot that is *commanded* to move and does not:
+/// a robot held still by balanced forces (f_pos against f_obs, e.g. in front of a line of
+/// points, or a swarm hovering in the mouth of a pocket whose arms it slid along without
+/// stalling) commands ≈ 0 and is never detected again. This is the classic local minimum of
+/// potential-field navigation; recording a point where the robot hovers ("virtual obstacle",
+/// local-minimum filling) raises the minimum until the swarm flows out of it. Near the target
+/// a still robot is the goal state, so nothing is recorded within `free_radius`.
+///
+/// Cost: O(1) per robot per step. Measured (Table I, ideal, 50 trials; the project default
+/// against the default with this off): Entry 50/50 6.14 s (50/50 6.14 s), Dense pillar 50/50
+/// 7.76 s (50/50 7.75 s), Barricade 50/50 10.13 s (49/50 10.30 s), Pocket maze 50/50 33.9 s
+/// (0/50); Entry doorway 49/50 (45/50). On by default in [`crate::sph::SphParams::default`], off in
+/// [`DetectorParams::default`] and [`crate::sph::SphParams::paper`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct StagnationParams {
+    /// Speed below which a robot counts as still, m/s. Typical 0.15–0.5 V_max; default 0.06
+    /// = ζ V_max (slower than the gap detector's tolerance).
+    pub speed: Real,
+    /// Still cycles (Δt each) before a point is recorded. Typical 5–30; default 10 (1 s).
+    pub cycles: Real,
+    /// No stagnation is recorded within this distance of the robot's target, m. Typical: the
+    /// goal tolerance plus a robot radius; default 0.2.
+    pub free_radius: Real,
+}
+
+impl Default for StagnationParams {
+    fn default() -> Self {
+        StagnationParams { speed: 0.06, cycles: 10.0, free_radius: 0.2 }
+    }
+}
+
+impl StagnationParams {
+    /// Reject non-finite or out-of-range values, naming the field.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        check("detector.stagnation.speed", self.speed, self.speed > 0.0, "> 0 m/s")?;
+        check("detector.stagnation.cycles", self.cycles, self.cycles > 0.0, "> 0")?;
+        check("detector.stagnation.free_radius", self.free_radius, self.free_radius >= 0.0, ">= 0 m")
+    }
+}
+
+/// One stagnation update (see [`StagnationParams`]) for a robot with observed velocity
+/// `v_obs` at distance `d_goal` from its target. Returns whether a point is to be recorded.
+#[inline]
+pub fn update_stagnation(p: &StagnationParams, s: &mut DetectorState, v_obs: Vector, d_goal: Real) -> bool {
+    if d_goal <= p.free_radius {
+        s.stagnation = 0.0;
+        return false;
+    }
+    s.stagnation += 1.0 - sqrt(v_obs.norm_squared()) / p.speed;
+    if s.stagnation < 0.0 {
+        s.stagnation = 0.0;
+    }
+    if s.stagnation >= p.cycles {
+        s.stagnation = 0.0;
+        true
+    } else {
+        false
+    }
 }
 
 impl Default for DetectorParams {
@@ -103,6 +191,7 @@ impl Default for DetectorParams {
             command: DetectorCommand::Saturated,
             placement: PointPlacement::RobotCentre,
             jam_guard: None,
+            stagnation: None,
         }
     }
 }
@@ -117,6 +206,9 @@ impl DetectorParams {
         }
         if let Some(g) = self.jam_guard {
             check("detector.jam_guard", g, g > 0.0, "> 0 m")?;
+        }
+        if let Some(st) = &self.stagnation {
+            st.validate()?;
         }
         Ok(())
     }
@@ -220,6 +312,8 @@ pub struct DetectorState {
     pub prev_q: Option<Vector>,
     /// The command compared with the motion of the coming cycle, m/s.
     pub prev_cmd: Vector,
+    /// The stagnation integral S_i ([`StagnationParams`]), cycles.
+    pub stagnation: Real,
 }
 
 /// One detector update for one robot. Returns the observed velocity v' (zero on the first

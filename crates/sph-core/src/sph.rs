@@ -31,7 +31,10 @@
 use alloc::vec::Vec;
 
 use crate::controller::{Command, Controller, Observation, check_out};
-use crate::detector::{self, CollisionMemory, DetectorCommand, DetectorParams, DetectorState, MemoryParams};
+use crate::detector::{
+    self, CollisionMemory, DetectorCommand, DetectorParams, DetectorState, GapMeasure, MemoryParams,
+    StagnationParams,
+};
 use crate::error::{CoreError, check};
 use crate::grid::CellGrid;
 use crate::kernel::{CutoffRule, Kernel, fast_exp_neg};
@@ -123,6 +126,12 @@ impl Default for SphOptions {
 /// study (research notes `prototype-findings.md`), chosen because the smaller kernel of the
 /// dimensional analysis (h = 0.06 m) fails the Barricade: a wide kernel makes a line of
 /// collision points act as one source, so the swarm flows round it.
+///
+/// [`SphParams::default`] switches on four extensions that [`SphParams::paper`] leaves off
+/// (`docs/extensions.md`): slide detection ([`crate::detector::GapMeasure::Velocity`]), the
+/// jam guard ([`DetectorParams::jam_guard`], 0.05 m), the stagnation detector
+/// ([`crate::detector::StagnationParams`]) and the goal horizon ([`SphParams::goal_horizon`]).
+/// The gains are the same in both.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
@@ -164,6 +173,25 @@ pub struct SphParams {
     /// Extension: cap on ‖f_obs‖, m/s². `None` (the paper): no cap.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub max_obs_accel: Option<Real>,
+    /// Extension (not in the paper): the goal horizon δ, m. A collision point farther from a
+    /// robot than the robot's target is not in its way, so its term in eq. 13 is weighted by
+    /// `clamp((‖q_ref − q_i‖ + δ − ‖c_k − q_i‖)/δ, 0, 1)`: full weight up to the goal
+    /// distance, fading to zero over δ beyond it.
+    ///
+    /// Why: points recorded beside or beyond the goal (a robot overshooting into the field
+    /// wall, a pillar next to the goal disc, a straggler's stalls) otherwise keep repelling the
+    /// swarm from the goal, so it never settles; with the wide kernel (support 2h = 0.5 m) a
+    /// point 0.15 m behind the goal still beats f_pos at the goal. Obstacles on the way to the
+    /// goal are closer than the goal and keep their full weight, so navigation is unchanged
+    /// far from the goal. `None` (the paper): every point has full weight. Typical 0.02–0.1;
+    /// default 0.05 (about a cap diameter; 0.1 measured the same).
+    ///
+    /// Measured (Table I, ideal, 50 trials; default against the default with only this off):
+    /// Entry 50/50 6.14 s (50/50 6.43 s), Dense pillar 50/50 7.76 s (39/50 11.47 s), Barricade
+    /// 50/50 10.13 s (50/50 10.40 s), Pocket maze 50/50 33.9 s (41/50 41.3 s). See
+    /// `docs/extensions.md`.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub goal_horizon: Option<Real>,
     /// Regulariser of the 1/r of eq. 6, m: r ← max(r, r_min). Default 0.001 (paper.md §6
     /// item 7).
     pub r_min_rep: Real,
@@ -201,10 +229,16 @@ impl Default for SphParams {
             k_obs: 1.736e-2,
             h_obs: None,
             max_obs_accel: None,
+            goal_horizon: Some(0.05),
             r_min_rep: 0.001,
             r_min_obs: 0.005,
             robot_radius: 0.0225,
-            detector: DetectorParams::default(),
+            detector: DetectorParams {
+                gap: GapMeasure::Velocity,
+                jam_guard: Some(0.05),
+                stagnation: Some(StagnationParams::default()),
+                ..DetectorParams::default()
+            },
             memory: MemoryParams::default(),
             options: SphOptions::default(),
             search: NeighborSearch::Grid,
@@ -220,6 +254,7 @@ impl SphParams {
         SphParams {
             h_obs: None,
             max_obs_accel: None,
+            goal_horizon: None,
             detector: DetectorParams::default(),
             memory: MemoryParams::default(),
             options: SphOptions::default(),
@@ -254,6 +289,9 @@ impl SphParams {
         }
         if let Some(a) = self.max_obs_accel {
             check("max_obs_accel", a, a > 0.0, "> 0 m/s^2")?;
+        }
+        if let Some(d) = self.goal_horizon {
+            check("goal_horizon", d, d > 0.0, "> 0 m")?;
         }
         check("r_min_rep", self.r_min_rep, self.r_min_rep > 0.0, "> 0 m")?;
         check("r_min_obs", self.r_min_obs, self.r_min_obs > 0.0, "> 0 m")?;
@@ -411,11 +449,17 @@ pub struct SphController {
     /// (sin θ, cos θ) of every robot's heading this step.
     sc: Vec<(Real, Real)>,
     v_obs: Vec<Vector>,
-    hits: Vec<bool>,
+    /// Detections of this step per robot: bit flags `HIT_*`.
+    hits: Vec<u8>,
     detections: u64,
     s: Scratch,
     terms: Vec<ForceTerms>,
 }
+
+/// `hits` flag: the tracking-gap detector (eq. 12) fired.
+const HIT_COLLISION: u8 = 1;
+/// `hits` flag: the stagnation detector fired.
+const HIT_STAGNATION: u8 = 2;
 
 /// Below this many collision points the obstacle term scans them all; above, a grid is used.
 const POINT_GRID_THRESHOLD: usize = 48;
@@ -695,22 +739,36 @@ impl SphController {
         }
     }
 
-    /// f_obs of eq. 13 at `q`.
-    fn obstacle_force(&self, q: Vector) -> Vector {
+    /// f_obs of eq. 13 at `q`, for a robot at distance `d_goal` from its target.
+    fn obstacle_force(&self, q: Vector, d_goal: Real) -> Vector {
         let pts = self.memory.points();
         if pts.is_empty() || self.params.k_obs == 0.0 {
             return Vector::zeros();
         }
         let k = self.kernel_obs;
         let rmin2 = self.params.r_min_obs * self.params.r_min_obs;
+        // Goal horizon: points beyond d_goal + δ are skipped, points in the band are faded.
+        let (far2, inv_delta, reach) = match self.params.goal_horizon {
+            Some(delta) => {
+                let reach = d_goal + delta;
+                (reach * reach, 1.0 / delta, reach)
+            }
+            None => (Real::INFINITY, 0.0, 0.0),
+        };
         let mut f = Vector::zeros();
         let mut add = |c: &Vector| {
             let d = q - c;
             let r2 = d.norm_squared();
-            if r2 < 1e-12 || r2 > k.cutoff2 {
+            if r2 < 1e-12 || r2 > k.cutoff2 || r2 >= far2 {
                 return;
             }
-            let w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
+            let mut w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
+            if inv_delta > 0.0 {
+                let fade = (reach - sqrt(r2)) * inv_delta;
+                if fade < 1.0 {
+                    w *= fade;
+                }
+            }
             f += d * (w / if r2 > rmin2 { r2 } else { rmin2 });
         };
         if self.point_grid_rev.is_some() {
@@ -788,7 +846,7 @@ impl Controller for SphController {
         self.v_obs.clear();
         self.v_obs.resize(n, Vector::zeros());
         self.hits.clear();
-        self.hits.resize(n, false);
+        self.hits.resize(n, 0);
         self.terms.clear();
         self.terms.resize(n, ForceTerms::default());
         self.memory.clear();
@@ -827,14 +885,24 @@ impl Controller for SphController {
             self.sc[i] = (sn, cs);
             self.q[i] = r.position + Vector::new(cs, sn) * p.drive.offset;
             if obs.is_active(i) {
+                let first = self.det[i].prev_q.is_none();
                 let (v, hit) = detector::update(&p.detector, &mut self.det[i], self.q[i], dt, p.v_max);
                 self.v_obs[i] = v;
-                self.hits[i] = hit;
+                self.hits[i] = if hit { HIT_COLLISION } else { 0 };
+                if let Some(st) = &p.detector.stagnation
+                    && p.detector.enabled
+                    && !first
+                {
+                    let d_goal = sqrt((obs.targets.get(i) - self.q[i]).norm_squared());
+                    if detector::update_stagnation(st, &mut self.det[i], v, d_goal) {
+                        self.hits[i] |= HIT_STAGNATION;
+                    }
+                }
             } else {
                 self.det[i] = DetectorState::default();
                 self.vel[i] = Vector::zeros();
                 self.v_obs[i] = Vector::zeros();
-                self.hits[i] = false;
+                self.hits[i] = 0;
             }
         }
 
@@ -890,7 +958,14 @@ impl Controller for SphController {
 
         // Record detections in robot order (deterministic), after the optional jam guard.
         for i in 0..n {
-            if !self.hits[i] {
+            if self.hits[i] == 0 {
+                continue;
+            }
+            if self.hits[i] & HIT_COLLISION == 0 {
+                // Stagnation only: a virtual point where the robot hovers (no jam guard: the
+                // robot is still, it pushes against nothing).
+                self.detections += 1;
+                self.memory.insert(self.q[i]);
                 continue;
             }
             let cmd = self.det[i].prev_cmd;
@@ -936,7 +1011,11 @@ impl Controller for SphController {
                 sph: Vector::new(self.s.fx[a], self.s.fy[a]),
                 repulsion: Vector::new(self.s.rx[a], self.s.ry[a]) * p.k_rep,
                 position: (obs.targets.get(i) - q) * p.k_p - damped * p.k_d,
-                obstacle: if p.detector.enabled { self.obstacle_force(q) } else { Vector::zeros() },
+                obstacle: if p.detector.enabled {
+                    self.obstacle_force(q, sqrt((obs.targets.get(i) - q).norm_squared()))
+                } else {
+                    Vector::zeros()
+                },
             };
             let mut v = self.vel[i] + terms.total() * dt;
             if p.options.saturate {

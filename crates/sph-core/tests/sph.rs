@@ -3,7 +3,7 @@
 //! controller, grid against all-pairs, degenerate input, and a closed loop in free space.
 
 use proptest::prelude::*;
-use sph_core::detector::DetectorParams;
+use sph_core::detector::{DetectorParams, GapMeasure, StagnationParams};
 use sph_core::math::PI;
 use sph_core::prelude::*;
 use sph_core::rng::SplitMix64;
@@ -538,6 +538,185 @@ fn inactive_robots_get_zero_commands_and_are_ignored() {
     c2.step(&Observation::new(&[robots[0], robots[2]], goal), &mut out2).unwrap();
     assert!((with_mask[0].sph - c2.force_terms()[0].sph).norm() < 1e-6);
     assert!((out[2].velocity - out2[1].velocity).norm() < 1e-6);
+}
+
+#[test]
+fn paper_and_default_differ_exactly_by_the_extensions() {
+    let d = SphParams::default();
+    let p = SphParams::paper();
+    assert_eq!(p.goal_horizon, None);
+    assert_eq!(p.detector.stagnation, None);
+    assert_eq!(p.detector.gap, GapMeasure::Speed);
+    assert_eq!(p.detector, DetectorParams::default());
+    let with_ext = SphParams {
+        goal_horizon: Some(0.05),
+        detector: DetectorParams {
+            gap: GapMeasure::Velocity,
+            jam_guard: Some(0.05),
+            stagnation: Some(StagnationParams::default()),
+            ..p.detector
+        },
+        ..p
+    };
+    assert_eq!(with_ext, d);
+    // The plain SPH baseline has no detector, so no extension acts in it.
+    assert!(!d.without_detection().detector.enabled);
+}
+
+/// A robot that stays still far from its target (commanded or not: the gap detector is out of
+/// reach here) is recorded by the stagnation detector after exactly `cycles` still cycles.
+#[test]
+fn stagnation_records_a_point_where_a_still_robot_hovers() {
+    for cycles in [3.0, 10.0, 25.0] {
+        let params = SphParams {
+            detector: DetectorParams {
+                threshold: 1.0e9,
+                stagnation: Some(StagnationParams { cycles, ..Default::default() }),
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut c = SphController::new(params, 1).unwrap();
+        let robots = [RobotObservation::new(Vector::new(0.2, 0.2), 0.3)];
+        let obs = Observation::new(&robots, Targets::Single(Vector::new(0.8, 0.2)));
+        let mut out = [Command::default()];
+        // Cycle 0 has no observed velocity yet and does not count.
+        c.step(&obs, &mut out).unwrap();
+        let mut hit = None;
+        for k in 1..=40u32 {
+            c.step(&obs, &mut out).unwrap();
+            if c.detections() > 0 {
+                hit = Some(k);
+                break;
+            }
+        }
+        assert_eq!(hit, Some(cycles as u32), "cycles = {cycles}");
+        let q = c.effective_centres()[0];
+        assert_eq!(c.collision_points(), &[q]);
+    }
+}
+
+#[test]
+fn stagnation_is_silent_near_the_goal_and_for_moving_robots() {
+    let params = SphParams {
+        detector: DetectorParams {
+            threshold: 1.0e9,
+            stagnation: Some(StagnationParams::default()),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let free = params.detector.stagnation.unwrap().free_radius;
+    // Still, but inside the free radius of its target: the goal state.
+    let mut c = SphController::new(params, 1).unwrap();
+    let robots = [RobotObservation::new(Vector::new(0.5, 0.5), 0.0)];
+    let obs = Observation::new(&robots, Targets::Single(Vector::new(0.5 + 0.9 * free, 0.5)));
+    let mut out = [Command::default()];
+    for _ in 0..500 {
+        c.step(&obs, &mut out).unwrap();
+    }
+    assert_eq!(c.detections(), 0);
+    // Far from its target and moving at twice the still speed: never recorded.
+    let mut c = SphController::new(params, 1).unwrap();
+    let speed = 2.0 * params.detector.stagnation.unwrap().speed;
+    let mut p = Vector::new(0.0, 0.0);
+    for _ in 0..500 {
+        let robots = [RobotObservation::new(p, 0.0)];
+        c.step(&Observation::new(&robots, Targets::Single(Vector::new(1.0e4, 0.0))), &mut out).unwrap();
+        p.x += speed * params.period;
+    }
+    assert_eq!(c.detections(), 0);
+    // The paper's detector has no stagnation term: a still robot far away is never recorded.
+    let paper = SphParams {
+        detector: DetectorParams { threshold: 1.0e9, ..Default::default() },
+        ..SphParams::paper()
+    };
+    let mut c = SphController::new(paper, 1).unwrap();
+    let robots = [RobotObservation::new(Vector::new(0.2, 0.2), 0.0)];
+    for _ in 0..500 {
+        c.step(&Observation::new(&robots, Targets::Single(Vector::new(0.8, 0.2))), &mut out).unwrap();
+    }
+    assert_eq!(c.detections(), 0);
+}
+
+/// f_obs of one robot at `q` with target `goal` and the given points.
+fn obstacle_term(params: SphParams, q: Vector, goal: Vector, points: &[Vector]) -> Vector {
+    let mut c = SphController::new(params, 1).unwrap();
+    for p in points {
+        c.add_collision_point(*p).unwrap();
+    }
+    let robots = [RobotObservation::new(q - Vector::new(params.drive.offset, 0.0), 0.0)];
+    let mut out = [Command::default()];
+    c.step(&Observation::new(&robots, Targets::Single(goal)), &mut out).unwrap();
+    c.force_terms()[0].obstacle
+}
+
+#[test]
+fn goal_horizon_ignores_points_beyond_the_goal_and_keeps_those_on_the_way() {
+    let on = SphParams::default();
+    let delta = on.goal_horizon.unwrap();
+    let off = SphParams { goal_horizon: None, ..on };
+    let q = Vector::new(0.5, 0.5);
+    let goal = Vector::new(0.6, 0.5);
+    // A point on the way (closer than the goal): the same force with and without.
+    let ahead = [Vector::new(0.56, 0.52)];
+    let (a_on, a_off) = (obstacle_term(on, q, goal, &ahead), obstacle_term(off, q, goal, &ahead));
+    assert!(a_off.norm() > 0.1);
+    assert!((a_on - a_off).norm() <= 1e-6 * a_off.norm(), "{a_on:?} vs {a_off:?}");
+    // A point beyond the goal by more than δ (e.g. a wall the swarm overshot into): no force.
+    let beyond = [Vector::new(0.6 + 1.5 * delta, 0.5)];
+    assert!(obstacle_term(off, q, goal, &beyond).norm() > 0.01);
+    assert_eq!(obstacle_term(on, q, goal, &beyond), Vector::zeros());
+    // In the band: faded linearly, strictly between the two.
+    let band = [Vector::new(0.6 + 0.5 * delta, 0.5)];
+    let (b_on, b_off) = (obstacle_term(on, q, goal, &band), obstacle_term(off, q, goal, &band));
+    let ratio = b_on.norm() / b_off.norm();
+    assert!((ratio - 0.5).abs() < 1e-3, "fade {ratio}");
+    assert!(b_on.dot(&b_off) > 0.0);
+}
+
+#[test]
+fn extension_parameters_are_validated_by_name() {
+    let cases: Vec<(SphParams, &str)> = vec![
+        (SphParams { goal_horizon: Some(0.0), ..Default::default() }, "goal_horizon"),
+        (SphParams { goal_horizon: Some(Real::NAN), ..Default::default() }, "goal_horizon"),
+        (
+            SphParams {
+                detector: DetectorParams {
+                    stagnation: Some(StagnationParams { speed: 0.0, ..Default::default() }),
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            "detector.stagnation.speed",
+        ),
+        (
+            SphParams {
+                detector: DetectorParams {
+                    stagnation: Some(StagnationParams { cycles: -1.0, ..Default::default() }),
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            "detector.stagnation.cycles",
+        ),
+        (
+            SphParams {
+                detector: DetectorParams {
+                    stagnation: Some(StagnationParams { free_radius: Real::INFINITY, ..Default::default() }),
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            "detector.stagnation.free_radius",
+        ),
+    ];
+    for (p, field) in cases {
+        match SphController::new(p, 3) {
+            Err(CoreError::InvalidParameter { field: f, .. }) => assert_eq!(f, field),
+            other => panic!("{field}: expected InvalidParameter, got {other:?}"),
+        }
+    }
 }
 
 proptest! {
