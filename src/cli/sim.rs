@@ -34,9 +34,19 @@ pub struct ModelArgs {
     /// Override the robot–obstacle friction coefficient of every scenario.
     #[arg(long)]
     pub friction: Option<f32>,
-    /// Override the profile's command latency, s.
+    /// Override the profile's command latency, s. The compensator's nominal latency follows
+    /// it (a deployment configures the latency of its link) unless `--nominal-latency` is given.
     #[arg(long)]
     pub latency: Option<f32>,
+    /// The latency the controllers' latency compensator is configured with, s (default: the
+    /// profile's nominal latency, toio 0.15, or `--latency`). A value different from the
+    /// true latency studies a mis-configured deployment.
+    #[arg(long)]
+    pub nominal_latency: Option<f32>,
+    /// Drive the controllers from the measured poses: no latency compensation (the scenario's
+    /// `robots.compensate` is ignored).
+    #[arg(long)]
+    pub no_compensation: bool,
     /// Override the physics substeps per 0.1 s control cycle.
     #[arg(long)]
     pub substeps: Option<u32>,
@@ -149,11 +159,24 @@ fn profile_for(model: &ModelArgs, name: ProfileName) -> RobotProfile {
     let mut p = name.profile();
     if let Some(l) = model.latency {
         p.latency = l;
+        p.nominal_latency = l;
+    }
+    if let Some(l) = model.nominal_latency {
+        p.nominal_latency = l;
+    }
+    if model.no_compensation {
+        p.compensate = false;
     }
     p
 }
 
 fn apply_overrides(s: &mut Scenario, model: &ModelArgs) -> Result<()> {
+    if model.no_compensation {
+        s.robots.compensate = None;
+    }
+    if model.nominal_latency.is_some() {
+        s.robots.nominal_latency = None;
+    }
     if let Some(f) = model.friction {
         s.physics.friction = f;
     }

@@ -7,8 +7,13 @@
 //! - `toio decode CHARACTERISTIC HEX… [--compact]`: print a notification (or a written
 //!   command) as JSON, e.g. `toio decode id 03 --compact` → `{"type":"position_id_missed"}`.
 //!
+//! - `toio run --scenario NAME|FILE --controller NAME [--virtual] …`: run trials through the
+//!   toio bridge, on real cubes over Bluetooth or on byte-level virtual cubes (`--virtual`:
+//!   latency, jitter, loss and noise on a virtual clock), writing the same results JSON and
+//!   Fig. 4 plot as `sph-swarm run`.
+//!
 //! The JSON forms are documented in `crates/sph-toio/README.md`. Needs `sph-toio` with the
-//! `json` and `ble` features.
+//! `json`, `ble`, `sim` and `ctrl-c` features.
 
 use core::time::Duration;
 use std::io::Read as _;
@@ -17,6 +22,8 @@ use anyhow::{Context as _, Result, bail};
 use clap::{Args, Subcommand};
 use sph_toio::ble::{ScanOptions, blocking};
 use sph_toio::json;
+
+pub use run::ToioRunArgs;
 
 /// Arguments of `sph-swarm toio`.
 #[derive(Debug, Args)]
@@ -54,6 +61,10 @@ enum ToioCmd {
         #[arg(short, long)]
         verbose: bool,
     },
+    /// Run trials through the toio bridge: real cubes over Bluetooth, or virtual cubes.
+    #[command(after_help = "Example: sph-swarm toio run --scenario real_dense_pillar --controller sph-obs \
+        --virtual --trials 5 --json out.json --plot fig4.svg")]
+    Run(Box<ToioRunArgs>),
     /// Print a notification (or a written command) as JSON.
     #[command(after_help = "Example: sph-swarm toio decode id 01 C5 02 7F 01 32 01 BC 02 82 01 32 01")]
     Decode {
@@ -91,6 +102,314 @@ pub fn run(args: ToioArgs) -> Result<()> {
             println!("{}", decode_output(&characteristic, &hex.join(" "), compact)?);
             Ok(())
         }
+        ToioCmd::Run(a) => run::run(&a),
+    }
+}
+
+mod run {
+    //! `toio run`: trials through the bridge, on real or virtual cubes.
+
+    use core::sync::atomic::AtomicBool;
+    use core::time::Duration;
+    use std::io::BufRead as _;
+    use std::path::PathBuf;
+    use std::sync::Arc;
+
+    use anyhow::{Context as _, Result, bail};
+    use clap::Args;
+    use rayon::prelude::*;
+    use sph_core::latency::{LatencyParams, compensate};
+    use sph_core::registry::ControllerKind;
+    use sph_sim::scenario::BUILTIN_NAMES;
+    use sph_sim::{
+        ControllerFactory as _, ControllerSpec, Results, RobotProfile, Row, Scenario, TrialRecord,
+    };
+    use sph_toio::bridge::{self, BridgeConfig, BridgeReport};
+    use sph_toio::mat::{Mat, MatFrame, YAxis};
+    use sph_toio::virtual_cube::{self, LinkModel, VirtualField, VirtualOptions};
+
+    /// Arguments of `toio run`.
+    #[derive(Debug, Clone, Args)]
+    pub struct ToioRunArgs {
+        /// A built-in scenario name (e.g. real_dense_pillar, real_pocket_maze) or a `.toml` file.
+        #[arg(long)]
+        pub scenario: String,
+        /// Controller: sph-obs, sph-obs-paper, sph, rvo, bound.
+        #[arg(long)]
+        pub controller: String,
+        /// Number of cubes (default: the scenario's robot count).
+        #[arg(long)]
+        pub cubes: Option<usize>,
+        /// The mat the field lies on (its bottom-left corner at the field's origin, +y up).
+        #[arg(long, default_value = "developer")]
+        pub mat: String,
+        /// Use virtual cubes (sph-sim physics behind the same byte-level link) instead of
+        /// real ones.
+        #[arg(long = "virtual")]
+        pub virtual_cubes: bool,
+        /// Trials (real cubes: you are asked to place the cubes before each one).
+        #[arg(long, default_value_t = 1)]
+        pub trials: usize,
+        /// Base seed: trial k uses seed + k (placement, noise, link draws, controller).
+        #[arg(long, default_value_t = 0)]
+        pub seed: u64,
+        /// Virtual link: mean one-way latency, ms (both directions).
+        #[arg(long, default_value_t = 30.0)]
+        pub latency_ms: f64,
+        /// Virtual link: jitter (uniform ±), ms.
+        #[arg(long, default_value_t = 20.0)]
+        pub jitter_ms: f64,
+        /// Virtual link: fraction of notifications lost.
+        #[arg(long, default_value_t = 0.05)]
+        pub loss: f32,
+        /// Virtual cubes: standard deviation of the position noise, mm.
+        #[arg(long, default_value_t = 0.0)]
+        pub noise_mm: f32,
+        /// Nominal latency for sph-core's latency compensator, ms (0 = off). Default: on
+        /// virtual cubes the two one-way latencies plus one 16.7 ms substep of sampling
+        /// (77 ms at the defaults); on real cubes 150 ms (the toio SDK's figure).
+        #[arg(long)]
+        pub compensate_ms: Option<f64>,
+        /// Never command more than this wheel speed, m/s (default: 115 units ≈ 0.324 m/s).
+        #[arg(long)]
+        pub speed_limit: Option<f32>,
+        /// Override the scenario's time limit, s.
+        #[arg(long)]
+        pub time_limit: Option<f64>,
+        /// Write results as JSON here (the `sph-swarm run` format, one row).
+        #[arg(long)]
+        pub json: Option<PathBuf>,
+        /// Draw Fig. 4 (the first successful trial, else the first) to this `.svg` or `.png`.
+        #[arg(long)]
+        pub plot: Option<PathBuf>,
+    }
+
+    fn ms(v: f64, what: &str) -> Result<Duration> {
+        if !(v.is_finite() && (0.0..=10_000.0).contains(&v)) {
+            bail!("--{what} must be between 0 and 10000 ms, got {v}");
+        }
+        Ok(Duration::from_secs_f64(v / 1000.0))
+    }
+
+    struct Setup {
+        label: String,
+        scenario: Scenario,
+        spec: ControllerSpec,
+        frame: MatFrame,
+        options: VirtualOptions,
+        config: BridgeConfig,
+        latency: LatencyParams,
+    }
+
+    fn setup(a: &ToioRunArgs) -> Result<Setup> {
+        let kind: ControllerKind = a.controller.parse()?;
+        let mut scenario = Scenario::load(&a.scenario)?;
+        let label = if BUILTIN_NAMES.contains(&a.scenario.as_str()) {
+            a.scenario.clone()
+        } else {
+            scenario.name.clone()
+        };
+        if let Some(n) = a.cubes {
+            if n == 0 {
+                bail!("--cubes must be at least 1");
+            }
+            scenario.robots.count = n;
+        }
+        if let Some(t) = a.time_limit {
+            scenario.time_limit = t as f32;
+        }
+        scenario.validate("command line")?;
+        let mat = Mat::named(&a.mat).with_context(|| {
+            let names: Vec<&str> = Mat::NAMED.iter().map(|(n, _)| *n).collect();
+            format!("unknown mat `{}` (known: {}, developer_1 … developer_12)", a.mat, names.join(", "))
+        })?;
+        let frame = MatFrame::new(mat, YAxis::Up);
+        virtual_cube::check_field_on_mat(&scenario, &frame)?;
+        let notifications =
+            LinkModel::new(ms(a.latency_ms, "latency-ms")?, ms(a.jitter_ms, "jitter-ms")?, a.loss)?;
+        if !(a.noise_mm.is_finite() && a.noise_mm >= 0.0) {
+            bail!("--noise-mm must be >= 0, got {}", a.noise_mm);
+        }
+        let options = VirtualOptions {
+            profile: RobotProfile::TOIO,
+            notifications,
+            commands: LinkModel { loss: 0.0, ..notifications },
+            position_noise: a.noise_mm / 1000.0,
+            ..VirtualOptions::ideal(a.seed)
+        };
+        let mut config = virtual_cube::bridge_config(&scenario, frame);
+        if let Some(l) = a.speed_limit {
+            config.speed_limit = l;
+        }
+        // Virtual: a position is on average one latency plus about a substep (16.7 ms) old when
+        // the bridge reads it, and a command acts one latency later.
+        let default_ms = if a.virtual_cubes { 2.0 * a.latency_ms + 17.0 } else { 150.0 };
+        let c_ms = a.compensate_ms.unwrap_or(default_ms);
+        let latency = if c_ms > 0.0 {
+            LatencyParams {
+                latency: ms(c_ms, "compensate-ms")?.as_secs_f32(),
+                motor_tau: RobotProfile::TOIO.motor_tau,
+                enabled: true,
+            }
+        } else {
+            LatencyParams::OFF
+        };
+        let spec = ControllerSpec::for_scenario(kind, &scenario, &a.scenario)?;
+        Ok(Setup { label, scenario, spec, frame, options, config, latency })
+    }
+
+    fn controller(s: &Setup, seed: u64) -> Result<Box<dyn sph_core::Controller>> {
+        let c = s.spec.build(s.scenario.robots.count, seed)?;
+        Ok(compensate(c, s.latency)?)
+    }
+
+    fn virtual_trial(s: &Setup, seed: u64) -> Result<(TrialRecord, BridgeReport)> {
+        let options = VirtualOptions { seed, ..s.options };
+        let (mut field, mut cubes) = VirtualField::placed(&s.scenario, s.frame, seed, &options)?;
+        let mut c = controller(s, seed)?;
+        let stop = AtomicBool::new(false);
+        let report = bridge::block_on(bridge::run(c.as_mut(), &mut cubes, &mut field, &s.config, &stop))??;
+        Ok((virtual_cube::trial_record(&report, seed, Some(&field.ground_truth())), report))
+    }
+
+    fn real_trials(s: &Setup, a: &ToioRunArgs) -> Result<Vec<(TrialRecord, BridgeReport)>> {
+        use sph_toio::ble::{BleCentral, ConnectOptions, ScanOptions};
+        let n = s.scenario.robots.count;
+        bridge::block_on(async {
+            let stop: Arc<AtomicBool> = bridge::watch_ctrl_c()?;
+            let central = BleCentral::new()
+                .await
+                .context("cannot run on real cubes (use --virtual for virtual ones)")?;
+            let mut cubes = central
+                .connect_nearest(n, &ScanOptions::default(), &ConnectOptions::default())
+                .await
+                .with_context(|| format!("cannot connect to {n} toio cubes"))?;
+            let mut out = Vec::new();
+            for k in 0..a.trials {
+                let seed = a.seed + k as u64;
+                if a.trials > 1 {
+                    eprintln!(
+                        "trial {}/{}: place the {n} cubes in the start area, then press Enter",
+                        k + 1,
+                        a.trials
+                    );
+                    let mut line = String::new();
+                    std::io::stdin().lock().read_line(&mut line).context("reading stdin")?;
+                }
+                let mut c = controller(s, seed)?;
+                let mut clock = bridge::WallClock::start();
+                let report = bridge::run(c.as_mut(), &mut cubes, &mut clock, &s.config, &stop).await?;
+                let interrupted = report.outcome == bridge::Outcome::Interrupted;
+                out.push((virtual_cube::trial_record(&report, seed, None), report));
+                if interrupted {
+                    eprintln!("interrupted: every cube was sent a stop");
+                    break;
+                }
+            }
+            Ok::<_, anyhow::Error>(out)
+        })?
+    }
+
+    /// Run `toio run`.
+    pub fn run(a: &ToioRunArgs) -> Result<()> {
+        if a.trials == 0 {
+            bail!("--trials must be at least 1");
+        }
+        let s = setup(a)?;
+        let t0 = std::time::Instant::now();
+        let trials: Vec<(TrialRecord, BridgeReport)> = if a.virtual_cubes {
+            (0..a.trials)
+                .into_par_iter()
+                .map(|k| virtual_trial(&s, a.seed + k as u64))
+                .collect::<Result<Vec<_>>>()?
+        } else {
+            real_trials(&s, a)?
+        };
+        let secs = t0.elapsed().as_secs_f64();
+        let profile = if a.virtual_cubes { "virtual-toio" } else { "toio" };
+        let kind = s.spec.kind;
+        let records: Vec<TrialRecord> = trials.iter().map(|(r, _)| r.clone()).collect();
+        let plotted = records.iter().find(|r| r.success).or(records.first()).cloned();
+        let mut lean: Vec<TrialRecord> = records;
+        for r in &mut lean {
+            r.trajectory = None;
+        }
+        let row = Row::summarise(&s.label, kind.name(), profile, lean);
+        let heading = if a.virtual_cubes {
+            format!(
+                "{} / {kind} / virtual cubes, {} ms ± {} ms, {:.0} % lost, compensation {}: {} trials (wall time {secs:.1} s)",
+                s.label,
+                a.latency_ms,
+                a.jitter_ms,
+                100.0 * a.loss,
+                if s.latency.enabled {
+                    format!("{:.0} ms", s.latency.latency * 1000.0)
+                } else {
+                    "off".into()
+                },
+                row.trials
+            )
+        } else {
+            format!("{} / {kind} / real cubes: {} trials", s.label, row.trials)
+        };
+        print!(
+            "{}",
+            super::super::sim::format_table(
+                std::slice::from_ref(&row),
+                std::slice::from_ref(&s.label),
+                &[kind],
+                &heading
+            )
+        );
+        let (motor, stops, lost): (u64, u64, u64) = trials.iter().fold((0, 0, 0), |acc, (_, rep)| {
+            rep.cubes
+                .iter()
+                .fold(acc, |(m, st, l), c| (m + c.motor_commands, st + c.stops, l + c.write_errors))
+        });
+        println!(
+            "bridge: {motor} motor commands, {stops} stops, {lost} failed writes; every cube stopped at the end: {}",
+            trials.iter().all(|(_, r)| r.all_stopped())
+        );
+        if let Some(p) = &a.json {
+            let config = serde_json::json!({
+                "command": "toio run",
+                "sim_version": sph_sim::VERSION,
+                "trials": a.trials,
+                "base_seed": a.seed,
+                "virtual": a.virtual_cubes,
+                "mat": a.mat,
+                "link": {"latency_ms": a.latency_ms, "jitter_ms": a.jitter_ms, "loss": a.loss, "noise_mm": a.noise_mm},
+                "latency_compensation": s.latency,
+                "profile": RobotProfile::TOIO,
+                "bridge": {
+                    "period_s": trials.first().map(|(_, r)| r.period.as_secs_f64()),
+                    "speed_limit": s.config.speed_limit,
+                    "command_duration_ms": s.config.command_duration.as_millis() as u64,
+                },
+                "jobs": [{
+                    "scenario": s.label,
+                    "scenario_definition": s.scenario,
+                    "controller": kind.name(),
+                    "params": s.spec.params,
+                }],
+            });
+            let doc = Results { version: sph_sim::VERSION.to_owned(), config, rows: vec![row.clone()] };
+            let text = serde_json::to_string_pretty(&doc).context("encoding results")?;
+            sph_sim::write_atomic(p, text.as_bytes())?;
+        }
+        if let (Some(path), Some(rec)) = (&a.plot, plotted) {
+            let title = format!(
+                "{} / {kind} / {profile} / seed {}: {}",
+                s.label,
+                rec.seed,
+                match rec.time_to_goal_s {
+                    Some(t) if rec.success => format!("goal in {t:.1} s"),
+                    _ => "no success".to_owned(),
+                }
+            );
+            super::super::plot::write_trajectories(path, &s.scenario, &rec, &title)?;
+        }
+        Ok(())
     }
 }
 
@@ -158,6 +477,83 @@ mod tests {
         let cli = Cli::try_parse_from(["toio", "decode", "motor", "e0", "32", "00"]).unwrap();
         assert!(matches!(cli.toio.cmd, ToioCmd::Decode { ref hex, .. } if hex.len() == 3));
         assert!(Cli::try_parse_from(["toio", "decode", "motor"]).is_err());
+    }
+
+    #[test]
+    fn run_parses_its_options() {
+        let cli = Cli::try_parse_from([
+            "toio",
+            "run",
+            "--scenario",
+            "real_dense_pillar",
+            "--controller",
+            "sph-obs",
+            "--virtual",
+            "--trials",
+            "5",
+            "--latency-ms",
+            "30",
+            "--jitter-ms",
+            "20",
+            "--loss",
+            "0.05",
+        ])
+        .unwrap();
+        let ToioCmd::Run(a) = cli.toio.cmd else { panic!("not run") };
+        assert!(a.virtual_cubes && a.trials == 5 && a.loss == 0.05 && a.mat == "developer");
+        assert!(Cli::try_parse_from(["toio", "run", "--controller", "sph-obs"]).is_err());
+    }
+
+    fn run_args(extra: &[&str]) -> ToioRunArgs {
+        let mut argv = vec!["toio", "run", "--scenario", "real_dense_pillar", "--controller", "sph-obs"];
+        argv.extend_from_slice(extra);
+        match Cli::try_parse_from(argv).unwrap().toio.cmd {
+            ToioCmd::Run(a) => *a,
+            _ => unreachable!(),
+        }
+    }
+
+    #[test]
+    fn a_virtual_run_writes_the_simulator_results_and_plot() {
+        let dir = std::env::temp_dir().join(format!("sph-toio-run-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (json, svg) = (dir.join("r.json"), dir.join("p.svg"));
+        let a = run_args(&[
+            "--virtual",
+            "--trials",
+            "2",
+            "--cubes",
+            "3",
+            "--time-limit",
+            "3",
+            "--json",
+            json.to_str().unwrap(),
+            "--plot",
+            svg.to_str().unwrap(),
+        ]);
+        run::run(&a).unwrap();
+        let doc: sph_sim::Results = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let row = &doc.rows[0];
+        assert_eq!(
+            (row.scenario.as_str(), row.controller.as_str(), row.profile.as_str()),
+            ("real_dense_pillar", "sph-obs", "virtual-toio")
+        );
+        assert_eq!((row.trials, row.valid_trials, row.successes), (2, 2, 0));
+        assert_eq!(row.records[0].final_positions.len(), 3);
+        assert_eq!(row.records[1].seed, 1);
+        assert!((row.records[0].sim_time_s - 3.0).abs() < 1e-9);
+        assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn run_refuses_bad_options() {
+        let e = run::run(&run_args(&["--virtual", "--mat", "toio_collection_ring"])).unwrap_err();
+        assert!(format!("{e:#}").contains("does not fit on the mat toio_collection_ring"), "{e:#}");
+        let e = run::run(&run_args(&["--virtual", "--loss", "2"])).unwrap_err();
+        assert!(format!("{e:#}").contains("loss 2 is not in 0..=1"), "{e:#}");
+        let e = run::run(&run_args(&["--virtual", "--mat", "carpet"])).unwrap_err();
+        assert!(format!("{e:#}").contains("unknown mat `carpet`"), "{e:#}");
     }
 
     #[test]

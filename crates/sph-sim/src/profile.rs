@@ -8,6 +8,14 @@
 //!   and its 115-unit limit, and poses quantised to mat units (1.3625 mm, `DotPerM = 411/0.560`)
 //!   and whole degrees as the cube reports them (toio.md §10, §3). Optional Gaussian position
 //!   noise (`position_noise`, default 0) is added before the quantisation.
+//!
+//! Latency compensation: a profile also carries what a *deployment* would configure for the
+//! robots' command path, `nominal_latency` and `nominal_motor_tau`, and whether to compensate
+//! (`compensate`). When `compensate` is on and the nominal latency is positive, every
+//! controller of a trial is wrapped in [`sph_core::LatencyCompensated`] configured from those
+//! nominal values only (never from `latency` / `motor_tau`, the simulator's truth), so every
+//! controller is treated alike. A scenario's `[robots]` table may override `compensate` and
+//! `nominal_latency` ([`crate::scenario::Robots`]).
 
 use std::fmt;
 use std::str::FromStr;
@@ -95,6 +103,24 @@ pub struct RobotProfile {
     pub position_quantum: Real,
     /// Quantum of measured headings, rad (0 = exact). toio reports whole degrees.
     pub heading_quantum: Real,
+    /// Wrap every controller in the latency compensator ([`sph_core::LatencyCompensated`])
+    /// when `nominal_latency > 0`. Default true; the command line's `--no-compensation`
+    /// turns it off.
+    #[serde(default = "default_true")]
+    pub compensate: bool,
+    /// The command latency the compensator is configured with, s: what a deployment would
+    /// set from the robot's documentation or a measurement, not the simulator's `latency`.
+    /// toio: 0.15 (toio SDK for Unity `CubeSimulator.delay`; paper.md §4). Ideal: 0.
+    #[serde(default)]
+    pub nominal_latency: Real,
+    /// The motor time constant the compensator predicts with, s. toio: 0.04 (toio SDK
+    /// `motorTau`, `CubeHandle.MotorTau`; toio.md §10). Ideal: 0.
+    #[serde(default)]
+    pub nominal_motor_tau: Real,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 /// One toio mat unit, m (toio SDK `DotPerM = 411 / 0.560`; toio.md §10).
@@ -115,6 +141,9 @@ impl RobotProfile {
         position_noise: 0.0,
         position_quantum: 0.0,
         heading_quantum: 0.0,
+        compensate: true,
+        nominal_latency: 0.0,
+        nominal_motor_tau: 0.0,
     };
 
     /// The toio SDK for Unity simulator's cube, with toio's command and pose quantisation.
@@ -125,8 +154,21 @@ impl RobotProfile {
         quantise_speed: true,
         position_quantum: MAT_UNIT,
         heading_quantum: sph_core::math::PI / 180.0,
+        nominal_latency: 0.15,
+        nominal_motor_tau: 0.04,
         ..RobotProfile::IDEAL
     };
+
+    /// The compensator settings of a trial in `scenario`: this profile's nominal values with
+    /// the scenario's `[robots]` overrides (`compensate`, `nominal_latency`) applied.
+    pub fn latency_params(&self, scenario: &crate::Scenario) -> sph_core::LatencyParams {
+        let r = &scenario.robots;
+        sph_core::LatencyParams {
+            latency: r.nominal_latency.unwrap_or(self.nominal_latency),
+            motor_tau: self.nominal_motor_tau,
+            enabled: r.compensate.unwrap_or(self.compensate),
+        }
+    }
 
     /// Quantise a wheel-speed command as the toio firmware sees it: whole units, dead zone,
     /// limit. Without quantisation only the physical limit applies.

@@ -28,6 +28,8 @@
 //! profile = "ideal"                  # "ideal" or "toio"; the command line may override it
 //! min_spacing = 0.05                 # m, centre-to-centre at placement, default 0.05
 //! edge_margin = 0.0225               # m, centre to start-area edge, default 0.0225
+//! compensate = true                  # latency compensation; default: the profile's (true)
+//! nominal_latency = 0.15             # s, the compensator's latency; default: the profile's
 //!
 //! [physics]                          # optional; see PhysicsParams for every default
 //! friction = 0.5
@@ -199,11 +201,26 @@ pub struct Robots {
     /// Smallest distance from a centre to the start rectangle's edges, m (paper.md §2.1:
     /// one cap radius, 0.0225).
     pub edge_margin: Real,
+    /// Override the profile's `compensate` (latency compensation on or off; see
+    /// [`crate::profile`]). Absent: the profile's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub compensate: Option<bool>,
+    /// Override the profile's `nominal_latency`, s (≥ 0): the latency the compensator of every
+    /// controller is configured with. Absent: the profile's (toio 0.15, ideal 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nominal_latency: Option<Real>,
 }
 
 impl Default for Robots {
     fn default() -> Self {
-        Robots { count: 8, profile: ProfileName::Ideal, min_spacing: 0.05, edge_margin: ROBOT_RADIUS }
+        Robots {
+            count: 8,
+            profile: ProfileName::Ideal,
+            min_spacing: 0.05,
+            edge_margin: ROBOT_RADIUS,
+            compensate: None,
+            nominal_latency: None,
+        }
     }
 }
 
@@ -534,6 +551,9 @@ impl Scenario {
         }
         pos("robots.min_spacing", r.min_spacing, "m")?;
         nonneg("robots.edge_margin", r.edge_margin, "m")?;
+        if let Some(l) = r.nominal_latency {
+            nonneg("robots.nominal_latency", l, "s")?;
+        }
         let p = &self.physics;
         nonneg("physics.friction", p.friction, "")?;
         nonneg("physics.robot_friction", p.robot_friction, "")?;

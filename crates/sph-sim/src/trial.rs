@@ -14,13 +14,19 @@
 //!   true body-centre speed over the last cycle, `|p(t) − p(t − Δt)| / Δt`, is at most the
 //!   threshold (the paper's "speed ≤ 0.1 m/s"; paper.md §2.1 reads it as the max over
 //!   robots); the trial stops at the first cycle that passes, or at the time limit.
+//! - when the profile's latency compensation is active ([`RobotProfile::latency_params`]:
+//!   `compensate` and a positive `nominal_latency`, after the scenario's overrides), the
+//!   controller — whichever it is — is wrapped in [`sph_core::LatencyCompensated`] for the
+//!   trial and sees the poses predicted for the time its command takes effect;
 //! - a trial with a non-finite pose, a robot outside the walls (more than one cap radius past
 //!   them) or a controller error is *invalid*: reported, never a success.
 
 use serde::{Deserialize, Serialize};
 use sph_core::math::{PI, sqrt};
 use sph_core::rng::SplitMix64;
-use sph_core::{Command, Contact, Controller, Observation, Real, RobotObservation, Targets, Vector};
+use sph_core::{
+    Command, Contact, Controller, LatencyCompensated, Observation, Real, RobotObservation, Targets, Vector,
+};
 
 use crate::convert::{na_from_array, na_to_array};
 use crate::error::SimError;
@@ -117,7 +123,7 @@ fn gaussian(rng: &mut SplitMix64) -> Real {
 /// Run one trial of `controller` (already built for `scenario.robots.count` robots).
 ///
 /// # Errors
-/// Placement failure only; everything that goes wrong during the trial is recorded in the
+/// Placement failure, or latency-compensation parameters that do not validate; everything that goes wrong during the trial is recorded in the
 /// returned [`TrialRecord`] as an invalid trial.
 pub fn run_trial(
     scenario: &Scenario,
@@ -125,6 +131,19 @@ pub fn run_trial(
     opts: &TrialOptions,
 ) -> Result<TrialRecord, SimError> {
     let n = scenario.robots.count;
+    let latency = opts.profile.latency_params(scenario);
+    latency
+        .validate()
+        .map_err(|source| SimError::Controller { controller: controller.name().to_owned(), source })?;
+    let mut wrapped;
+    let controller: &mut dyn Controller = if latency.is_active() {
+        let name = controller.name().to_owned();
+        wrapped = LatencyCompensated::new(controller, latency)
+            .map_err(|source| SimError::Controller { controller: name, source })?;
+        &mut wrapped
+    } else {
+        controller
+    };
     let poses = place_robots(scenario, opts.seed)?;
     let mut world = World::new(scenario, &poses)?;
     let dt_sub = world.dt();

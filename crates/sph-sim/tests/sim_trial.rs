@@ -140,13 +140,122 @@ fn toio_latency_destabilises_a_small_effective_centre_offset() {
         c.drive.offset = d;
         run_trial(&s, &mut c, &opts(profile, 1)).unwrap().success
     };
+    // Without latency compensation (the profile's `compensate` off): the raw model.
+    let raw = RobotProfile { compensate: false, ..RobotProfile::TOIO };
     assert!(run(0.0125, RobotProfile::IDEAL));
-    assert!(
-        run(0.0125, RobotProfile { latency: 0.0, ..RobotProfile::TOIO }),
-        "lag and quantisation alone are benign"
-    );
-    assert!(!run(0.0125, RobotProfile::TOIO));
-    assert!(run(0.05, RobotProfile::TOIO));
+    assert!(run(0.0125, RobotProfile { latency: 0.0, ..raw }), "lag and quantisation alone are benign");
+    assert!(!run(0.0125, raw));
+    assert!(run(0.05, raw));
+    // With the compensator configured from the profile's nominal 0.15 s (the default), the
+    // small offset works too: the trial wraps the seeker like any controller.
+    assert!(run(0.0125, RobotProfile::TOIO), "compensation did not fix the small offset");
+}
+
+#[test]
+fn compensation_follows_the_nominal_latency_and_the_scenario_override() {
+    let mut s = Scenario::builtin("entry").unwrap();
+    s.obstacles.clear();
+    s.time_limit = 20.0;
+    let run = |s: &Scenario, profile: RobotProfile| {
+        let mut c = common::Seeker::new(8);
+        run_trial(s, &mut c, &opts(profile, 1)).unwrap().success
+    };
+    // A nominal latency of 0 is no compensation: the raw failure again.
+    assert!(!run(&s, RobotProfile { nominal_latency: 0.0, ..RobotProfile::TOIO }));
+    // The scenario can switch it off, or set the nominal latency.
+    let mut off = s.clone();
+    off.robots.compensate = Some(false);
+    assert!(!run(&off, RobotProfile::TOIO));
+    let mut set = s.clone();
+    set.robots.nominal_latency = Some(0.15);
+    assert!(run(&set, RobotProfile { nominal_latency: 0.0, ..RobotProfile::TOIO }));
+    // An invalid nominal latency is an error, not a silent default.
+    let mut c = common::Seeker::new(8);
+    let bad = RobotProfile { nominal_latency: Real::NAN, ..RobotProfile::TOIO };
+    assert!(run_trial(&s, &mut c, &opts(bad, 1)).is_err());
+    set.robots.nominal_latency = Some(-0.1);
+    assert!(set.validate("test").is_err());
+}
+
+#[test]
+fn compensated_sph_obs_makes_almost_no_false_detections_in_free_space_under_toio() {
+    use sph_core::registry::ControllerKind;
+    use sph_sim::ControllerFactory;
+    let mut s = Scenario::builtin("entry").unwrap();
+    s.obstacles.clear();
+    s.time_limit = 30.0;
+    let spec = sph_sim::ControllerSpec::for_scenario(ControllerKind::SphObs, &s, "entry").unwrap();
+    let (mut with, mut raw) = (0, 0);
+    for seed in 0..4 {
+        let mut c = spec.build(8, seed).unwrap();
+        let r = run_trial(&s, c.as_mut(), &opts(RobotProfile::TOIO, seed)).unwrap();
+        assert!(r.valid && r.success, "seed {seed}: {:?}", r.invalid_reason);
+        assert_eq!(r.true_contacts, 0, "seed {seed}: touched a wall");
+        // Measured: 3, 4, 1, 6 points (ideal profile: 0; the residue is what the detector's
+        // thresholds make of toio's speed quantisation, dead zone and motor lag).
+        assert!(r.collision_points_detected <= 8, "seed {seed}: false detections {:?}", r.collision_points);
+        with += r.collision_points_detected;
+        let mut c = spec.build(8, seed).unwrap();
+        let raw_profile = RobotProfile { compensate: false, ..RobotProfile::TOIO };
+        raw += run_trial(&s, c.as_mut(), &opts(raw_profile, seed)).unwrap().collision_points_detected;
+    }
+    // The same runs without compensation detect thousands of phantom points (measured ≈ 2,800
+    // per trial): the test can fail.
+    assert!(raw > 1000 && with * 100 < raw, "with compensation {with}, without {raw}");
+}
+
+/// Shows each cycle what it is shown, commanding a wiggly path (no goal).
+struct Wiggler {
+    drive: DiffDrive,
+    k: usize,
+    seen: Vec<Vector>,
+}
+
+impl Controller for Wiggler {
+    fn name(&self) -> &'static str {
+        "wiggler"
+    }
+    fn robot_count(&self) -> usize {
+        1
+    }
+    fn period(&self) -> Real {
+        0.1
+    }
+    fn drive(&self) -> &DiffDrive {
+        &self.drive
+    }
+    fn step(&mut self, obs: &Observation<'_>, out: &mut [Command]) -> Result<(), CoreError> {
+        self.seen.push(obs.robots[0].position);
+        let t = self.k as Real * 0.1;
+        self.k += 1;
+        let v = Vector::new(0.12 + 0.05 * (1.3 * t).cos(), 0.1 * (0.9 * t).sin());
+        out[0] = self.drive.command(obs.robots[0].heading, v);
+        Ok(())
+    }
+    fn reset(&mut self) {}
+}
+
+#[test]
+fn predicted_poses_match_where_the_simulated_robot_is_when_the_command_acts() {
+    // Latency of two whole cycles, so the true pose at that time is in the trajectory.
+    let mut s = Scenario::builtin("entry").unwrap();
+    s.obstacles.clear();
+    s.robots.count = 1;
+    s.time_limit = 3.0;
+    let lat = RobotProfile { latency: 0.2, nominal_latency: 0.2, ..RobotProfile::TOIO };
+    let err = |profile: RobotProfile| {
+        let mut c = Wiggler { drive: DiffDrive::TOIO, k: 0, seen: Vec::new() };
+        let r = run_trial(&s, &mut c, &opts(profile, 3)).unwrap();
+        let traj = r.trajectory.unwrap();
+        (5..c.seen.len() - 2)
+            .map(|k| sph_sim::trial::distance([c.seen[k].x, c.seen[k].y], traj[k + 2][0]))
+            .fold(0.0, Real::max)
+    };
+    let (with, without) = (err(lat), err(RobotProfile { compensate: false, ..lat }));
+    // Uncompensated, the controller sees a pose 0.2 s (≈ 3 cm) old; compensated, only mat
+    // quantisation, speed quantisation and the simulator's motor discretisation remain.
+    assert!(without > 0.02, "{without}");
+    assert!(with < 0.004, "prediction error {with} m (uncompensated {without} m)");
 }
 
 #[test]

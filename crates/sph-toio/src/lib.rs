@@ -16,6 +16,10 @@
 //! - `ble` (feature `ble`): btleplug 0.13 (BlueZ over D-Bus on Linux) behind
 //!   [`link::CubeLink`]; no btleplug type appears in this crate's API.
 //! - `json` (feature `json`): the JSON forms used by `sph-swarm toio encode|decode`.
+//! - `bridge` (feature `bridge`): the real-robot loop, any sph-core controller driving N
+//!   [`link::CubeLink`]s every 100 ms with the failsafe tracker and clamped speeds.
+//! - `virtual_cube` (feature `sim`): byte-level virtual cubes on the sph-sim physics, with
+//!   latency, jitter, loss and noise on a virtual clock, so the bridge runs without hardware.
 //!
 //! ## Features
 //! - `std` (default): the link layer and the fake cube (tokio `sync` + `time`).
@@ -24,6 +28,9 @@
 //! - `json`: `std` + `serde` + serde_json helpers for the CLI.
 //! - `ble`: the Bluetooth link. Linux builds need `libdbus-1-dev` and `pkg-config`.
 //! - `vendored-dbus`: `ble`, with libdbus compiled from source instead (no system package).
+//! - `bridge`: `std` + sph-core + tokio's runtime: the control loop.
+//! - `sim`: `bridge` + sph-sim: the virtual cubes.
+//! - `ctrl-c`: `bridge` + tokio's signal handling: `bridge::watch_ctrl_c`.
 //!
 //! Without default features the crate is `#![no_std]` and allocation-free.
 //!
@@ -53,12 +60,16 @@ pub mod speed;
 
 #[cfg(feature = "ble")]
 pub mod ble;
+#[cfg(feature = "bridge")]
+pub mod bridge;
 #[cfg(feature = "std")]
 pub mod fake;
 #[cfg(feature = "json")]
 pub mod json;
 #[cfg(feature = "std")]
 pub mod link;
+#[cfg(feature = "sim")]
+pub mod virtual_cube;
 
 pub use error::ToioError;
 /// The exact `heapless` this crate uses (for building multi-target, light and MIDI sequences).

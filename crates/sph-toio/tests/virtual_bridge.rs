@@ -1,0 +1,188 @@
+//! The whole real-robot loop on virtual cubes: controller → codec → link → cube →
+//! notifications → controller, on virtual time.
+
+use core::sync::atomic::AtomicBool;
+use core::time::Duration;
+
+use sph_core::latency::{LatencyParams, compensate};
+use sph_core::registry::{ControllerKind, ControllerParams, build_controller};
+use sph_sim::Scenario;
+use sph_toio::bridge::{self, BridgeConfig, EventKind, Outcome};
+use sph_toio::failsafe::InactiveReason;
+use sph_toio::mat::{Mat, MatFrame, YAxis};
+use sph_toio::protocol::{Characteristic, Command, MotorCommand};
+use sph_toio::virtual_cube::{self, VirtualCube, VirtualField, VirtualOptions};
+
+const FRAME: MatFrame = MatFrame::new(Mat::DEVELOPER, YAxis::Up);
+
+/// A registry controller behind sph-core's latency compensator, tuned to the virtual link's
+/// 30 ms each way plus a substep of sampling (77 ms), as `sph-swarm toio run` does.
+fn controller(kind: ControllerKind, n: usize, seed: u64) -> Box<dyn sph_core::Controller> {
+    let c = build_controller(kind, &ControllerParams::defaults_for(kind), n, seed).expect("controller");
+    let params = LatencyParams { latency: 0.077, motor_tau: 0.04, enabled: true };
+    compensate(c, params).expect("compensator")
+}
+
+fn run_blocking(
+    c: &mut dyn sph_core::Controller,
+    cubes: &mut [VirtualCube],
+    field: &mut VirtualField,
+    cfg: &BridgeConfig,
+) -> bridge::BridgeReport {
+    let stop = AtomicBool::new(false);
+    bridge::block_on(bridge::run(c, cubes, field, cfg, &stop)).expect("runtime").expect("bridge")
+}
+
+/// A real-robot field, sph-obs, 8 virtual cubes with 30 ± 20 ms and 5 % loss: the swarm
+/// reaches the goal, every motor write decodes as motor control with duration within the
+/// speed limit, and every cube is stopped at the end.
+#[test]
+fn sph_obs_reaches_the_goal_through_virtual_cubes() {
+    let scenario = Scenario::builtin("real_dense_pillar").expect("scenario");
+    let seed = 0;
+    let (mut field, mut cubes) =
+        VirtualField::placed(&scenario, FRAME, seed, &VirtualOptions::toio_ble(seed)).expect("field");
+    let mut c = controller(ControllerKind::SphObs, 8, seed);
+    let mut cfg = virtual_cube::bridge_config(&scenario, FRAME);
+    cfg.speed_limit = 0.2;
+    let report = run_blocking(c.as_mut(), &mut cubes, &mut field, &cfg);
+    assert_eq!(report.outcome, Outcome::Success, "{:?}", report.time_to_goal);
+    let t = report.time_to_goal.expect("time");
+    assert!(t > Duration::from_secs(3) && t < Duration::from_secs(100), "{t:?}");
+    assert!(report.all_stopped());
+    let limit_units = sph_toio::speed::SpeedConverter::new(0.2).expect("limit").max_units() as i16;
+    for i in 0..8 {
+        let writes = field.writes(i);
+        assert!(writes.len() as u64 >= report.cycles, "cube {i}: {} writes", writes.len());
+        let mut motors = 0;
+        for w in &writes {
+            assert_eq!(w.characteristic, Characteristic::Motor);
+            match &w.command {
+                Some(Command::Motor(MotorCommand::ControlWithDuration(m))) => {
+                    motors += 1;
+                    assert!(m.left.abs() <= limit_units && m.right.abs() <= limit_units, "{m:?}");
+                    assert_eq!(m.duration, 25, "250 ms failsafe duration");
+                }
+                Some(c) if *c == Command::STOP => {}
+                other => panic!("cube {i}: unexpected write {other:?}"),
+            }
+        }
+        assert!(motors > 30, "cube {i} got {motors} motor commands");
+        // The last write is the final stop, byte for byte.
+        assert_eq!(
+            writes.last().map(|w| w.bytes.as_slice()),
+            Some(&[0x01, 0x01, 0x01, 0, 0x02, 0x01, 0][..])
+        );
+        let stats = field.stats(i);
+        assert!(stats.positions_lost > 0 && stats.positions_lost < stats.positions_sent / 5, "{stats:?}");
+        // Measured and true final positions agree within a few mat units plus latency drift.
+        let (p, _) = field.true_pose(i);
+        let m = report.final_positions[i].expect("seen");
+        assert!((p.x - m[0]).hypot(p.y - m[1]) < 0.02, "cube {i}: true {p:?} measured {m:?}");
+        // ... and inside the goal disc.
+        let g = scenario.goal.point;
+        assert!((p.x - g[0]).hypot(p.y - g[1]) < scenario.goal.radius + 0.01);
+    }
+    let rec = virtual_cube::trial_record(&report, seed, Some(&field.ground_truth()));
+    assert!(rec.success && rec.valid);
+    assert_eq!(rec.trajectory.as_ref().map(|t| t.len() as u64), Some(report.cycles + 1));
+}
+
+/// Same seed, same everything: virtual time makes runs reproducible.
+#[test]
+fn runs_are_deterministic_for_a_seed() {
+    let mut scenario = Scenario::builtin("real_pocket_maze").expect("scenario");
+    scenario.time_limit = 5.0;
+    let go = || {
+        let (mut field, mut cubes) =
+            VirtualField::placed(&scenario, FRAME, 4, &VirtualOptions::toio_ble(4)).expect("field");
+        let mut c = controller(ControllerKind::SphObs, 8, 4);
+        let cfg = virtual_cube::bridge_config(&scenario, FRAME);
+        let r = run_blocking(c.as_mut(), &mut cubes, &mut field, &cfg);
+        (r.final_positions, r.path_length, field.writes(3).len(), field.ground_truth().positions)
+    };
+    let a = go();
+    assert_eq!(a, go());
+    assert_eq!(a.2, 51, "50 cycles of commands plus the final stop");
+}
+
+/// The fault run: cube 2 disconnects at 3 s and comes back at 6 s. It is held out and stopped;
+/// the others keep receiving motor commands the whole time; the trial still completes.
+#[test]
+fn a_cube_that_drops_out_is_stopped_and_the_rest_carry_on() {
+    let scenario = Scenario::builtin("real_dense_pillar").expect("scenario");
+    let seed = 2;
+    let (field, mut cubes) =
+        VirtualField::placed(&scenario, FRAME, seed, &VirtualOptions::toio_ble(seed)).expect("field");
+    let mut c = controller(ControllerKind::SphObs, 8, seed);
+    let cfg = virtual_cube::bridge_config(&scenario, FRAME);
+    let stop = AtomicBool::new(false);
+
+    struct FaultClock {
+        field: VirtualField,
+        drop_at: Duration,
+        back_at: Duration,
+        /// Cube 2's wheel speeds 500 ms after the drop (its last command lasts 250 ms, and the
+        /// motor lag τ = 40 ms).
+        probe: Option<sph_core::WheelSpeeds>,
+    }
+    impl bridge::BridgeClock for FaultClock {
+        fn now(&self) -> Duration {
+            self.field.now()
+        }
+        async fn wait_until(&mut self, t: Duration) {
+            let probe_at = self.drop_at + Duration::from_millis(500);
+            for (at, what) in [(self.drop_at, 0), (probe_at, 1), (self.back_at, 2)] {
+                if self.field.now() < at && t >= at {
+                    self.field.advance_to(at);
+                    match what {
+                        0 => self.field.disconnect(2),
+                        1 => self.probe = self.field.wheel_speeds(2),
+                        _ => self.field.reconnect(2),
+                    }
+                }
+            }
+            self.field.advance_to(t);
+        }
+    }
+    let drop_t = Duration::from_secs(3);
+    let back_t = Duration::from_secs(6);
+    let mut clock = FaultClock { field: field.clone(), drop_at: drop_t, back_at: back_t, probe: None };
+    let r = bridge::block_on(bridge::run(c.as_mut(), &mut cubes, &mut clock, &cfg, &stop))
+        .expect("runtime")
+        .expect("bridge");
+    assert!(r.outcome == Outcome::Success || r.outcome == Outcome::TimeLimit, "{:?}", r.outcome);
+    assert!(r.all_stopped(), "{:?}", r.cubes);
+    // The motor-with-duration failsafe: the cube stopped by itself with the link down.
+    let w = clock.probe.expect("probed");
+    assert!(w.left.abs() < 2e-3 && w.right.abs() < 2e-3, "still driving with the link down: {w:?}");
+
+    // Cube 2 went down, was deactivated for the link, came back, was stopped, reactivated.
+    let ev: Vec<EventKind> = r.events.iter().filter(|e| e.cube == 2).map(|e| e.kind).collect();
+    let pos = |k: EventKind| ev.iter().position(|&e| e == k);
+    let down = pos(EventKind::LinkDown).expect("link down");
+    assert_eq!(ev.get(down + 1), Some(&EventKind::Deactivated(InactiveReason::LinkDown)), "{ev:?}");
+    let up = pos(EventKind::LinkUp).expect("link up");
+    assert!(up > down);
+    assert_eq!(ev.get(up + 1), Some(&EventKind::StopSent), "the stop goes first after the reconnect: {ev:?}");
+    assert!(ev[up..].contains(&EventKind::Activated), "{ev:?}");
+    let down_ms = r.events.iter().find(|e| e.cube == 2 && e.kind == EventKind::LinkDown).map(|e| e.t_ms);
+    assert_eq!(down_ms, Some(3000), "noticed in the cycle of the drop");
+
+    // The bytes cube 2 received: nothing while down, then the stop, byte for byte.
+    let w2 = field.writes(2);
+    assert!(w2.iter().all(|w| w.at <= drop_t || w.at >= back_t), "no write got through while down");
+    let first_back = w2.iter().find(|w| w.at >= back_t).expect("a write after the reconnect");
+    assert_eq!(first_back.bytes, vec![0x01, 0x01, 0x01, 0x00, 0x02, 0x01, 0x00]);
+
+    // Every other cube received a motor command every cycle while cube 2 was down.
+    for i in (0..8).filter(|&i| i != 2) {
+        let during = field
+            .writes(i)
+            .into_iter()
+            .filter(|w| w.at > drop_t && w.at < back_t)
+            .filter(|w| matches!(w.command, Some(Command::Motor(MotorCommand::ControlWithDuration(_)))))
+            .count();
+        assert!(during >= 29, "cube {i} got {during} motor commands in the 3 s cube 2 was down");
+    }
+}
