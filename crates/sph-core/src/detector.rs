@@ -107,7 +107,6 @@ pub struct DetectorParams {
     pub jam_guard: Option<Real>,
     /// Extension (not in the paper): the stagnation detector, see [`StagnationParams`].
     /// `None` (the paper): only the tracking gap of eq. 12 records points.
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub stagnation: Option<StagnationParams>,
 }
 
@@ -231,10 +230,8 @@ pub struct MemoryParams {
     /// stored one already represents it). `None` (the paper): every point is kept. Typical
     /// 0.005–0.02. With a merge radius ε the stored points are ε apart, so a bounded field
     /// holds a bounded number of points.
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub merge_radius: Option<Real>,
     /// Hard cap on the number of points; the oldest is dropped when full. `None`: no cap.
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub max_points: Option<usize>,
 }
 

@@ -168,10 +168,8 @@ pub struct SphParams {
     pub k_obs: Real,
     /// Extension: a separate smoothing length for the obstacle term, m. `None` (the paper):
     /// the same h.
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub h_obs: Option<Real>,
     /// Extension: cap on ‖f_obs‖, m/s². `None` (the paper): no cap.
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub max_obs_accel: Option<Real>,
     /// Extension (not in the paper): the goal horizon δ, m. A collision point farther from a
     /// robot than the robot's target is not in its way, so its term in eq. 13 is weighted by
@@ -190,7 +188,6 @@ pub struct SphParams {
     /// Entry 50/50 6.14 s (50/50 6.43 s), Dense pillar 50/50 7.76 s (39/50 11.47 s), Barricade
     /// 50/50 10.13 s (50/50 10.40 s), Pocket maze 50/50 33.9 s (41/50 41.3 s). See
     /// `docs/extensions.md`.
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub goal_horizon: Option<Real>,
     /// Regulariser of the 1/r of eq. 6, m: r ← max(r, r_min). Default 0.001 (paper.md §6
     /// item 7).

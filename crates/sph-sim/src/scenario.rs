@@ -757,24 +757,31 @@ pub fn merge_overrides<T>(defaults: &T, overrides: &toml::Table) -> Result<T, St
 where
     T: Serialize + serde::de::DeserializeOwned,
 {
-    let mut base = toml::Table::try_from(defaults).map_err(|e| format!("cannot serialise defaults: {e}"))?;
-    merge_tables(&mut base, overrides);
-    let text = toml::to_string(&base).map_err(|e| format!("cannot serialise merged parameters: {e}"))?;
-    let de = toml::Deserializer::parse(&text).map_err(|e| e.message().to_owned())?;
-    serde_path_to_error::deserialize(de).map_err(|e| {
+    // Through JSON, not TOML: JSON keeps `None` as `null`, so an optional field that is off in
+    // `defaults` stays off (TOML cannot hold it, and the struct's `#[serde(default)]` would
+    // silently fill it from another default set).
+    let mut base = serde_json::to_value(defaults).map_err(|e| format!("cannot serialise defaults: {e}"))?;
+    let over = serde_json::to_value(overrides).map_err(|e| format!("cannot read the overrides: {e}"))?;
+    merge_json(&mut base, &over);
+    serde_path_to_error::deserialize(base).map_err(|e| {
         let path = e.path().to_string();
-        format!("key `{path}`: {}", e.inner().message().trim())
+        format!("key `{path}`: {}", e.inner().to_string().trim())
     })
 }
 
-fn merge_tables(base: &mut toml::Table, over: &toml::Table) {
-    for (k, v) in over {
-        match (base.get_mut(k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge_tables(b, o),
-            _ => {
-                base.insert(k.clone(), v.clone());
+fn merge_json(base: &mut serde_json::Value, over: &serde_json::Value) {
+    match (base, over) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
+            for (k, v) in o {
+                match b.get_mut(k) {
+                    Some(slot @ serde_json::Value::Object(_)) if v.is_object() => merge_json(slot, v),
+                    _ => {
+                        b.insert(k.clone(), v.clone());
+                    }
+                }
             }
         }
+        (b, o) => *b = o.clone(),
     }
 }
 

@@ -159,3 +159,28 @@ fn missing_file_and_unknown_name() {
     assert!(e.to_string().contains("/nonexistent/x.toml"));
     assert!(Scenario::load("barricade").is_ok());
 }
+
+/// An override of `sph-obs-paper` must keep every option it does not name at the paper's
+/// reading (an optional extension that is off must stay off, not be filled from the project
+/// defaults).
+#[test]
+fn overrides_keep_unnamed_options_of_their_own_controller() {
+    use sph_core::registry::{ControllerKind, ControllerParams};
+    let table: toml::Table = toml::from_str("k_p = 2.5\n[detector]\nzeta = 0.25\n").expect("valid TOML");
+    let got = sph_sim::controllers::resolve_params(ControllerKind::SphObsPaper, Some(&table)).expect("valid");
+    let (ControllerParams::Sph(got), ControllerParams::Sph(mut want)) =
+        (got, ControllerParams::defaults_for(ControllerKind::SphObsPaper))
+    else {
+        panic!("SPH parameters expected");
+    };
+    want.k_p = 2.5;
+    want.detector.zeta = 0.25;
+    assert_eq!(got, want);
+    assert!(
+        got.goal_horizon.is_none() && got.detector.stagnation.is_none() && got.detector.jam_guard.is_none()
+    );
+    // A typo is still caught, with its key.
+    let bad: toml::Table = toml::from_str("[detector]\nzeta_typo = 0.25\n").expect("valid TOML");
+    let e = sph_sim::controllers::resolve_params(ControllerKind::SphObs, Some(&bad)).unwrap_err();
+    assert!(e.contains("zeta_typo"), "{e}");
+}
