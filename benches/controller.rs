@@ -4,8 +4,9 @@
 //! Density: robots on a jittered square lattice whose spacing gives a mean of about 20
 //! neighbours inside the kernel's support (π(κh)²/s² ≈ 20; the cost model of the research
 //! notes, performance.md). Each robot's target is its own start point and the robots move
-//! exactly as commanded, so the configuration stays at that density and no detection fires;
-//! N/20 collision points are scattered over the swarm so the obstacle term does real work.
+//! exactly as commanded, so the configuration stays at that density; N/20 collision points are
+//! scattered over the swarm so the obstacle term does real work, and the point memory is capped
+//! at N/10 (see `sph_controller`).
 //!
 //! Run: `cargo bench --bench controller` (add `-- --quick` for a fast look).
 
@@ -39,7 +40,11 @@ fn swarm(n: usize, spacing: Real, seed: u64) -> Swarm {
 }
 
 fn sph_controller(n: usize, search: NeighborSearch, s: &Swarm) -> SphController {
-    let params = SphParams { search, ..SphParams::default() };
+    // Robots held away from their own targets by the swarm's cohesion stand still, so the
+    // stagnation extension keeps recording points over the thousands of benchmark steps;
+    // the cap keeps the point count at N/10, the steady state being measured.
+    let mut params = SphParams { search, ..SphParams::default() };
+    params.memory.max_points = Some((n / 10).max(8));
     let mut c = SphController::new(params, n).expect("default parameters are valid");
     let mut rng = SplitMix64::new(99);
     for _ in 0..(n / 20).max(1) {

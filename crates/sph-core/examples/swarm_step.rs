@@ -40,5 +40,10 @@ fn main() {
     }
     times.sort_by(f64::total_cmp);
     let med = times[times.len() / 2];
-    println!("N = {n}: median step {:.3} ms ({:.1} ns per robot)", med * 1e3, med * 1e9 / n as f64);
+    println!(
+        "N = {n}: median step {:.3} ms ({:.1} ns per robot), {} collision points after {steps} steps",
+        med * 1e3,
+        med * 1e9 / n as f64,
+        ctrl.collision_points().len()
+    );
 }
