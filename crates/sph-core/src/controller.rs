@@ -207,6 +207,40 @@ pub trait Controller: Send {
     fn reset(&mut self);
 }
 
+/// A controller behind a pointer (`Box<C>`, `&mut C`) is a controller: every method forwards.
+macro_rules! forward_controller {
+    ($($ptr:ty),*) => {$(
+        impl<C: Controller + ?Sized> Controller for $ptr {
+            fn name(&self) -> &'static str {
+                (**self).name()
+            }
+            fn robot_count(&self) -> usize {
+                (**self).robot_count()
+            }
+            fn period(&self) -> Real {
+                (**self).period()
+            }
+            fn drive(&self) -> &DiffDrive {
+                (**self).drive()
+            }
+            fn step(&mut self, obs: &Observation<'_>, out: &mut [Command]) -> Result<(), CoreError> {
+                (**self).step(obs, out)
+            }
+            fn collision_points(&self) -> &[Vector] {
+                (**self).collision_points()
+            }
+            fn uses_contacts(&self) -> bool {
+                (**self).uses_contacts()
+            }
+            fn reset(&mut self) {
+                (**self).reset()
+            }
+        }
+    )*};
+}
+
+forward_controller!(alloc::boxed::Box<C>, &mut C);
+
 /// Check the `out` slice length.
 pub(crate) fn check_out(out: &[Command], n: usize) -> Result<(), CoreError> {
     len("out", out.len(), n)

@@ -160,18 +160,7 @@ impl CubeLink for FakeCube {
         if !st.connected {
             return Err(LinkError::Disconnected);
         }
-        match characteristic.write_mode() {
-            None => return Err(LinkError::Unsupported { characteristic, operation: "writes" }),
-            Some(m) if m != mode => {
-                let operation = if mode == WriteMode::WithResponse {
-                    "write with response"
-                } else {
-                    "write without response"
-                };
-                return Err(LinkError::Unsupported { characteristic, operation });
-            }
-            Some(_) => {}
-        }
+        crate::link::check_write_mode(characteristic, mode)?;
         st.writes.push(RecordedWrite {
             characteristic,
             bytes: bytes.to_vec(),

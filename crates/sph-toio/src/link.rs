@@ -26,6 +26,26 @@ pub type RawNotification = (Characteristic, Vec<u8>);
 /// §13.7):** this is the SDK's empirical figure; the spec states no rate limit.
 pub const DEFAULT_WRITE_INTERVAL: Duration = Duration::from_millis(45);
 
+/// Refuse a write the characteristic does not accept in this mode, as a cube's GATT server
+/// does: the check every [`CubeLink`] implementation without a real GATT server shares.
+///
+/// # Errors
+/// [`LinkError::Unsupported`] naming the characteristic and the refused operation.
+pub fn check_write_mode(characteristic: Characteristic, mode: WriteMode) -> Result<(), LinkError> {
+    match characteristic.write_mode() {
+        None => Err(LinkError::Unsupported { characteristic, operation: "writes" }),
+        Some(m) if m != mode => {
+            let operation = if mode == WriteMode::WithResponse {
+                "write with response"
+            } else {
+                "write without response"
+            };
+            Err(LinkError::Unsupported { characteristic, operation })
+        }
+        Some(_) => Ok(()),
+    }
+}
+
 /// Why a link operation failed.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]

@@ -771,18 +771,7 @@ impl CubeLink for VirtualCube {
         if !c.connected {
             return Err(LinkError::Disconnected);
         }
-        match characteristic.write_mode() {
-            None => return Err(LinkError::Unsupported { characteristic, operation: "writes" }),
-            Some(m) if m != mode => {
-                let operation = if mode == WriteMode::WithResponse {
-                    "write with response"
-                } else {
-                    "write without response"
-                };
-                return Err(LinkError::Unsupported { characteristic, operation });
-            }
-            Some(_) => {}
-        }
+        crate::link::check_write_mode(characteristic, mode)?;
         let command = Command::decode(characteristic, bytes).ok();
         c.stats.writes += 1;
         if command.is_none() {
