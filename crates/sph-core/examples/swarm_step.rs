@@ -27,7 +27,15 @@ fn main() {
         })
         .collect();
     let targets: Vec<Vector> = robots.iter().map(|r| r.position).collect();
-    let mut ctrl = SphController::new(params, n).expect("default parameters are valid");
+    // As in the benchmark: N/20 collision points over the swarm, the memory capped at N/10
+    // (robots held off their own targets would otherwise keep adding stagnation points).
+    let mut capped = params;
+    capped.memory.max_points = Some((n / 10).max(8));
+    let mut ctrl = SphController::new(capped, n).expect("default parameters are valid");
+    for _ in 0..(n / 20).max(1) {
+        let r = robots[(rng.next_u64() % n as u64) as usize].position;
+        ctrl.add_collision_point(r + Vector::new(0.05, 0.0)).expect("finite point");
+    }
     let mut out = vec![Command::default(); n];
     let mut times = Vec::with_capacity(steps);
     for _ in 0..steps {
@@ -38,10 +46,16 @@ fn main() {
             r.position += o.velocity * params.period;
         }
     }
+    // A fingerprint of the final poses: equal across builds that compute the same numbers.
+    let fingerprint = robots.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, r| {
+        [r.position.x, r.position.y]
+            .iter()
+            .fold(h, |h, v| (h ^ v.to_bits() as u64).wrapping_mul(0x100_0000_01b3))
+    });
     times.sort_by(f64::total_cmp);
     let med = times[times.len() / 2];
     println!(
-        "N = {n}: median step {:.3} ms ({:.1} ns per robot), {} collision points after {steps} steps",
+        "N = {n}: median step {:.3} ms ({:.1} ns per robot), {} collision points after {steps} steps, fingerprint {fingerprint:016x}",
         med * 1e3,
         med * 1e9 / n as f64,
         ctrl.collision_points().len()

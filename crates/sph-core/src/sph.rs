@@ -24,9 +24,11 @@
 //! ## Implementation
 //! Robots are sorted into a uniform cell grid of side κh each step (counting sort, O(N)); the
 //! kernel of each neighbour pair is evaluated once, in a first pass that also builds a
-//! neighbour list; the velocity-gradient/stress pass and the force pass then reuse it. All
-//! buffers are kept between steps: a warm step allocates nothing. [`NeighborSearch::AllPairs`]
-//! keeps the O(N²) form as the reference the grid is tested against.
+//! neighbour list; the velocity-gradient/stress pass and the force pass then reuse it, reading a
+//! neighbour as one 32-byte record. The obstacle term is summed from the points' side (each
+//! collision point queries the robots' grid). All buffers are kept between steps: a warm step
+//! allocates nothing. [`NeighborSearch::AllPairs`] keeps the O(N²) form as the reference the
+//! grid is tested against.
 
 use alloc::vec::Vec;
 
@@ -391,37 +393,55 @@ impl ForceTerms {
     }
 }
 
+/// Fields of a [`Slot`] record.
+const X: usize = 0;
+const Y: usize = 1;
+const VX: usize = 2;
+const VY: usize = 3;
+/// m/ρ.
+const MR: usize = 4;
+/// σ_xx/ρ², σ_xy/ρ², σ_yy/ρ².
+const SXX: usize = 5;
+const SXY: usize = 6;
+const SYY: usize = 7;
+
+/// What the pair passes read of a neighbour, in one 32-byte record so that a neighbour costs
+/// one cache line: position and velocity (written when the robots are sorted), m/ρ (after
+/// the density pass) and σ/ρ² (after the stress pass).
+type Slot = [Real; 8];
+
 /// Per-step scratch arrays, in cell order.
 #[derive(Debug, Clone, Default)]
 struct Scratch {
+    // Positions again as two plain arrays, for the contiguous candidate scan of pass 1.
     px: Vec<Real>,
     py: Vec<Real>,
-    vx: Vec<Real>,
-    vy: Vec<Real>,
+    rec: Vec<Slot>,
     rho: Vec<Real>,
     pressure: Vec<Real>,
-    // σ/ρ² per robot.
-    sxx: Vec<Real>,
-    sxy: Vec<Real>,
-    syy: Vec<Real>,
-    // Velocity gradient accumulators per slot.
-    lxx: Vec<Real>,
-    lxy: Vec<Real>,
-    lyx: Vec<Real>,
-    lyy: Vec<Real>,
-    // Force accumulators per slot.
-    fx: Vec<Real>,
-    fy: Vec<Real>,
-    rx: Vec<Real>,
-    ry: Vec<Real>,
+    // Velocity gradient accumulators per slot: L_xx, L_xy, L_yx, L_yy.
+    l: Vec<[Real; 4]>,
+    // Force accumulators per slot: f_sph (x, y), then the unscaled f_rep (x, y).
+    f: Vec<[Real; 4]>,
     // Pair list: each unordered neighbour pair once, as (a, j) with a < j in slot order;
     // the pairs of slot a are pr_start[a]..pr_start[a + 1]. 8 bytes a pair (j and W), so the
     // list stays in cache at large N; offsets are recomputed from the positions. `pr` is a
     // fixed buffer whose length is a high-water mark.
     pr_start: Vec<u32>,
     pr: Vec<(u32, Real)>,
+    // W / max(r², r_min²) of each pair (the repulsion factor of eq. 6), beside `pr`: the
+    // division runs once per pair in the vectorised kernel loop, not in the force pass.
+    pr_rep: Vec<Real>,
     // Slot of each original robot (u32::MAX if inactive).
     slot_of: Vec<u32>,
+    // The collision points in the order the obstacle term scans them (point-grid order, or
+    // memory order below the grid threshold), as two plain arrays.
+    ox: Vec<Real>,
+    oy: Vec<Real>,
+    // Goal distance of each slot, and the unscaled f_obs of each slot from the point-side
+    // pass (`SphController::obstacle_pass`).
+    d_goal: Vec<Real>,
+    fo: Vec<[Real; 2]>,
 }
 
 /// The SPH swarm controller; with its detector enabled, the paper's method.
@@ -441,7 +461,11 @@ pub struct SphController {
     memory: CollisionMemory,
     grid: CellGrid,
     point_grid: CellGrid,
-    point_grid_rev: Option<u64>,
+    /// Whether the obstacle term queries `point_grid` (more than [`POINT_GRID_THRESHOLD`]
+    /// points) or scans every point.
+    point_grid_on: bool,
+    /// The memory revision that `point_grid` and the scan arrays `s.ox`/`s.oy` were built for.
+    points_rev: Option<u64>,
     q: Vec<Vector>,
     /// (sin θ, cos θ) of every robot's heading this step.
     sc: Vec<(Real, Real)>,
@@ -486,7 +510,8 @@ impl SphController {
             memory: CollisionMemory::new(params.memory),
             grid: CellGrid::new(),
             point_grid: CellGrid::new(),
-            point_grid_rev: None,
+            point_grid_on: false,
+            points_rev: None,
             q: Vec::new(),
             sc: Vec::new(),
             v_obs: Vec::new(),
@@ -598,11 +623,12 @@ impl SphController {
                 if lo >= hi {
                     continue;
                 }
-                for (t, (x, y)) in s.px[lo..hi].iter().zip(&s.py[lo..hi]).enumerate() {
+                // Branch-free compaction: write always, keep by advancing the index.
+                let (xs, ys) = (&s.px[lo..hi], &s.py[lo..hi]);
+                for (t, (x, y)) in xs.iter().zip(ys).enumerate() {
                     let dx = pa.x - x;
                     let dy = pa.y - y;
                     let r2 = dx * dx + dy * dy;
-                    // Branch-free compaction: write always, keep by advancing the index.
                     out[kept] = ((lo + t) as u32, r2);
                     kept += usize::from(r2 <= k.cutoff2);
                 }
@@ -610,10 +636,17 @@ impl SphController {
             used += kept;
         }
         s.pr_start.push(used as u32);
-        // W from r², in place, once per pair (vectorises).
+        // W from r², in place, and the repulsion factor W/max(r², r_min²), once per pair
+        // (vectorises).
         let (alpha, c) = (k.alpha, -k.inv_h2);
-        for (_, w) in s.pr[..used].iter_mut() {
-            *w = alpha * fast_exp_neg(*w * c);
+        let rmin2 = self.params.r_min_rep * self.params.r_min_rep;
+        if s.pr_rep.len() < used {
+            s.pr_rep.resize(s.pr.len().max(used), 0.0);
+        }
+        for ((_, w), q) in s.pr[..used].iter_mut().zip(&mut s.pr_rep[..used]) {
+            let r2 = *w;
+            *w = alpha * fast_exp_neg(r2 * c);
+            *q = *w / if r2 > rmin2 { r2 } else { rmin2 };
         }
         s.rho.clear();
         s.rho.resize(count, m * k.w0());
@@ -627,11 +660,13 @@ impl SphController {
             }
             rho[a] += m * acc;
         }
+        for (r, &rho) in s.rec[..count].iter_mut().zip(rho.iter()) {
+            r[MR] = m / rho;
+        }
     }
 
     /// Pass 2: pressure, velocity gradient and σ/ρ², in slot order.
     fn pass_stress(&mut self, count: usize) {
-        let m = self.params.mass;
         let mu = self.params.viscosity;
         let f = self.params.options.stress.factor();
         let c_grad = -2.0 * self.kernel.inv_h2;
@@ -640,54 +675,48 @@ impl SphController {
             self.s.pressure[a] = pr;
         }
         let s = &mut self.s;
-        for v in [&mut s.lxx, &mut s.lxy, &mut s.lyx, &mut s.lyy] {
-            v.clear();
-            v.resize(count, 0.0);
-        }
-        let (lxx, lxy, lyx, lyy) =
-            (&mut s.lxx[..count], &mut s.lxy[..count], &mut s.lyx[..count], &mut s.lyy[..count]);
-        let (px, py, vx, vy, rho) =
-            (&s.px[..count], &s.py[..count], &s.vx[..count], &s.vy[..count], &s.rho[..count]);
+        s.l.clear();
+        s.l.resize(count, [0.0; 4]);
+        let l = &mut s.l[..count];
+        let rec = &s.rec[..count];
         for a in 0..count {
             let (b, e) = (s.pr_start[a] as usize, s.pr_start[a + 1] as usize);
-            let (xa, ya, vxa, vya) = (px[a], py[a], vx[a], vy[a]);
-            let cj = m / rho[a];
-            let (mut axx, mut axy, mut ayx, mut ayy) = (0.0, 0.0, 0.0, 0.0);
+            let ra = &rec[a];
+            let (xa, ya, vxa, vya, cj) = (ra[X], ra[Y], ra[VX], ra[VY], ra[MR]);
+            let mut acc = [0.0; 4];
             for &(j, w) in &s.pr[b..e] {
                 let j = j as usize;
+                let rj = &rec[j];
                 // ∇_a W_aj = c_grad w (q_a − q_j);  ∇_j W_ja = −∇_a W_aj.
                 let c = c_grad * w;
-                let (gx, gy) = (c * (xa - px[j]), c * (ya - py[j]));
-                let (dvx, dvy) = (vx[j] - vxa, vy[j] - vya);
+                let (gx, gy) = (c * (xa - rj[X]), c * (ya - rj[Y]));
+                let (dvx, dvy) = (rj[VX] - vxa, rj[VY] - vya);
                 // L_a += (m/ρ_j) (v_j − v_a) ⊗ ∇_a W;  L_j += (m/ρ_a) (v_a − v_j) ⊗ ∇_j W
                 //                                           = (m/ρ_a) (v_j − v_a) ⊗ ∇_a W.
-                let ca = m / rho[j];
-                let (xx, xy, yx, yy) = (dvx * gx, dvx * gy, dvy * gx, dvy * gy);
-                axx += ca * xx;
-                axy += ca * xy;
-                ayx += ca * yx;
-                ayy += ca * yy;
-                lxx[j] += cj * xx;
-                lxy[j] += cj * xy;
-                lyx[j] += cj * yx;
-                lyy[j] += cj * yy;
+                let ca = rj[MR];
+                let t = [dvx * gx, dvx * gy, dvy * gx, dvy * gy];
+                let lj = &mut l[j];
+                for k in 0..4 {
+                    acc[k] += ca * t[k];
+                    lj[k] += cj * t[k];
+                }
             }
-            lxx[a] += axx;
-            lxy[a] += axy;
-            lyx[a] += ayx;
-            lyy[a] += ayy;
+            for k in 0..4 {
+                l[a][k] += acc[k];
+            }
         }
         for a in 0..count {
-            let (lxx, lxy, lyx, lyy) = (s.lxx[a], s.lxy[a], s.lyx[a], s.lyy[a]);
+            let [lxx, lxy, lyx, lyy] = s.l[a];
             let div = lxx + lyy;
             let p = s.pressure[a];
             let sxx = -p + mu * (2.0 * lxx - f * div);
             let syy = -p + mu * (2.0 * lyy - f * div);
             let sxy = mu * (lyx + lxy);
             let inv_r2 = 1.0 / (s.rho[a] * s.rho[a]);
-            s.sxx[a] = sxx * inv_r2;
-            s.sxy[a] = sxy * inv_r2;
-            s.syy[a] = syy * inv_r2;
+            let r = &mut s.rec[a];
+            r[SXX] = sxx * inv_r2;
+            r[SXY] = sxy * inv_r2;
+            r[SYY] = syy * inv_r2;
         }
     }
 
@@ -695,51 +724,42 @@ impl SphController {
     /// with opposite signs.
     fn pass_force(&mut self, count: usize) {
         let m = self.params.mass;
-        let rmin2 = self.params.r_min_rep * self.params.r_min_rep;
         let c_grad = -2.0 * self.kernel.inv_h2;
         let s = &mut self.s;
-        for v in [&mut s.fx, &mut s.fy, &mut s.rx, &mut s.ry] {
-            v.clear();
-            v.resize(count, 0.0);
-        }
-        let (ofx, ofy, orx, ory) =
-            (&mut s.fx[..count], &mut s.fy[..count], &mut s.rx[..count], &mut s.ry[..count]);
-        let (px, py) = (&s.px[..count], &s.py[..count]);
-        let (sxx, sxy, syy) = (&s.sxx[..count], &s.sxy[..count], &s.syy[..count]);
+        s.f.clear();
+        s.f.resize(count, [0.0; 4]);
+        let out = &mut s.f[..count];
+        let rec = &s.rec[..count];
         for a in 0..count {
             let (b, e) = (s.pr_start[a] as usize, s.pr_start[a + 1] as usize);
-            let (xa, ya) = (px[a], py[a]);
-            let (axx, axy, ayy) = (sxx[a], sxy[a], syy[a]);
-            let (mut fxa, mut fya, mut rxa, mut rya) = (0.0, 0.0, 0.0, 0.0);
-            for &(j, w) in &s.pr[b..e] {
+            let ra = &rec[a];
+            let (xa, ya, axx, axy, ayy) = (ra[X], ra[Y], ra[SXX], ra[SXY], ra[SYY]);
+            let mut acc = [0.0; 4];
+            for (&(j, w), &cr) in s.pr[b..e].iter().zip(&s.pr_rep[b..e]) {
                 let j = j as usize;
-                let (dx, dy) = (xa - px[j], ya - py[j]);
+                let rj = &rec[j];
+                let (dx, dy) = (xa - rj[X], ya - rj[Y]);
                 let c = m * c_grad * w;
                 let (gx, gy) = (c * dx, c * dy);
-                let (txx, txy, tyy) = (axx + sxx[j], axy + sxy[j], ayy + syy[j]);
-                let (fx, fy) = (txx * gx + txy * gy, txy * gx + tyy * gy);
-                fxa += fx;
-                fya += fy;
-                ofx[j] -= fx;
-                ofy[j] -= fy;
-                let r2 = dx * dx + dy * dy;
-                let cr = w / if r2 > rmin2 { r2 } else { rmin2 };
-                rxa += cr * dx;
-                rya += cr * dy;
-                orx[j] -= cr * dx;
-                ory[j] -= cr * dy;
+                let (txx, txy, tyy) = (axx + rj[SXX], axy + rj[SXY], ayy + rj[SYY]);
+                let t = [txx * gx + txy * gy, txy * gx + tyy * gy, cr * dx, cr * dy];
+                let oj = &mut out[j];
+                for k in 0..4 {
+                    acc[k] += t[k];
+                    oj[k] -= t[k];
+                }
             }
-            ofx[a] += fxa;
-            ofy[a] += fya;
-            orx[a] += rxa;
-            ory[a] += rya;
+            for k in 0..4 {
+                out[a][k] += acc[k];
+            }
         }
     }
 
-    /// f_obs of eq. 13 at `q`, for a robot at distance `d_goal` from its target.
+    /// f_obs of eq. 13 at `q`, for a robot at distance `d_goal` from its target, summed in
+    /// the order of `s.ox`/`s.oy`.
     fn obstacle_force(&self, q: Vector, d_goal: Real) -> Vector {
-        let pts = self.memory.points();
-        if pts.is_empty() || self.params.k_obs == 0.0 {
+        let (ox, oy) = (&self.s.ox, &self.s.oy);
+        if ox.is_empty() || self.params.k_obs == 0.0 {
             return Vector::zeros();
         }
         let k = self.kernel_obs;
@@ -752,35 +772,108 @@ impl SphController {
             }
             None => (Real::INFINITY, 0.0, 0.0),
         };
-        let mut f = Vector::zeros();
-        let mut add = |c: &Vector| {
-            let d = q - c;
-            let r2 = d.norm_squared();
-            if r2 < 1e-12 || r2 > k.cutoff2 || r2 >= far2 {
-                return;
-            }
-            let mut w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
-            if inv_delta > 0.0 {
-                let fade = (reach - sqrt(r2)) * inv_delta;
-                if fade < 1.0 {
-                    w *= fade;
-                }
-            }
-            f += d * (w / if r2 > rmin2 { r2 } else { rmin2 });
-        };
-        if self.point_grid_rev.is_some() {
-            for (lo, hi) in self.point_grid.candidate_ranges(&q) {
-                for sl in lo..hi {
-                    add(&pts[self.point_grid.order()[sl as usize] as usize]);
-                }
-            }
+        let ranges = if self.point_grid_on {
+            self.point_grid.candidate_ranges(&q)
         } else {
-            pts.iter().for_each(add);
+            [(0, ox.len() as u32), (0, 0), (0, 0)]
+        };
+        let (mut fx, mut fy) = (0.0, 0.0);
+        for (lo, hi) in ranges {
+            let (lo, hi) = (lo as usize, hi as usize);
+            if lo >= hi {
+                continue;
+            }
+            for (&cx, &cy) in ox[lo..hi].iter().zip(&oy[lo..hi]) {
+                let (dx, dy) = (q.x - cx, q.y - cy);
+                let r2 = dx * dx + dy * dy;
+                // Most candidates are outside the support or the horizon: a cheap test first.
+                if !(r2 >= 1e-12 && r2 <= k.cutoff2 && r2 < far2) {
+                    continue;
+                }
+                let mut w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
+                if inv_delta > 0.0 {
+                    let fade = (reach - sqrt(r2)) * inv_delta;
+                    if fade < 1.0 {
+                        w *= fade;
+                    }
+                }
+                let c = w / if r2 > rmin2 { r2 } else { rmin2 };
+                fx += dx * c;
+                fy += dy * c;
+            }
         }
-        let f = f * self.params.k_obs;
+        self.obstacle_gain(fx, fy)
+    }
+
+    /// K_obs and the optional cap applied to a summed eq. 13.
+    fn obstacle_gain(&self, fx: Real, fy: Real) -> Vector {
+        let f = Vector::new(fx, fy) * self.params.k_obs;
         match self.params.max_obs_accel {
             Some(cap) => clamp_norm(f, cap),
             None => f,
+        }
+    }
+
+    /// Whether [`SphController::obstacle_pass`] can stand in for per-robot
+    /// [`SphController::obstacle_force`] queries: the robots' grid must be fine enough for the
+    /// obstacle support (κ h_obs ≤ κ h).
+    fn point_side(&self) -> bool {
+        self.params.detector.enabled
+            && self.params.search == NeighborSearch::Grid
+            && self.kernel_obs.cutoff <= self.kernel.cutoff
+    }
+
+    /// The sums of eq. 13 for every robot, taken from the points' side: each collision point
+    /// queries the robots' cell grid once, instead of every robot querying the points'. A
+    /// point is applied to its robots in the order of `s.ox`/`s.oy`, the order in which
+    /// [`SphController::obstacle_force`] sums them, so both give the same numbers.
+    fn obstacle_pass(&mut self, obs: &Observation<'_>, count: usize) {
+        let s = &mut self.s;
+        s.fo.clear();
+        s.fo.resize(count, [0.0; 2]);
+        if s.ox.is_empty() || self.params.k_obs == 0.0 {
+            return;
+        }
+        s.d_goal.clear();
+        s.d_goal.resize(count, 0.0);
+        for (i, &slot) in s.slot_of.iter().enumerate() {
+            if slot != u32::MAX {
+                s.d_goal[slot as usize] = sqrt((obs.targets.get(i) - self.q[i]).norm_squared());
+            }
+        }
+        let k = self.kernel_obs;
+        let rmin2 = self.params.r_min_obs * self.params.r_min_obs;
+        let horizon = self.params.goal_horizon;
+        let inv_delta = horizon.map_or(0.0, |d| 1.0 / d);
+        for (&cx, &cy) in s.ox.iter().zip(&s.oy) {
+            for (lo, hi) in self.grid.candidate_ranges(&Vector::new(cx, cy)) {
+                for b in lo as usize..hi as usize {
+                    let (dx, dy) = (s.px[b] - cx, s.py[b] - cy);
+                    let r2 = dx * dx + dy * dy;
+                    // As in `obstacle_force`: points beyond d_goal + δ are skipped, points in
+                    // the band are faded.
+                    let (far2, reach) = match horizon {
+                        Some(delta) => {
+                            let reach = s.d_goal[b] + delta;
+                            (reach * reach, reach)
+                        }
+                        None => (Real::INFINITY, 0.0),
+                    };
+                    if !(r2 >= 1e-12 && r2 <= k.cutoff2 && r2 < far2) {
+                        continue;
+                    }
+                    let mut w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
+                    if inv_delta > 0.0 {
+                        let fade = (reach - sqrt(r2)) * inv_delta;
+                        if fade < 1.0 {
+                            w *= fade;
+                        }
+                    }
+                    let c = w / if r2 > rmin2 { r2 } else { rmin2 };
+                    s.fo[b][0] += dx * c;
+                    s.fo[b][1] += dy * c;
+                }
+            }
         }
     }
 
@@ -847,23 +940,16 @@ impl Controller for SphController {
         self.terms.clear();
         self.terms.resize(n, ForceTerms::default());
         self.memory.clear();
-        self.point_grid_rev = None;
+        self.point_grid_on = false;
+        self.points_rev = None;
         self.detections = 0;
         let s = &mut self.s;
-        for v in [
-            &mut s.px,
-            &mut s.py,
-            &mut s.vx,
-            &mut s.vy,
-            &mut s.rho,
-            &mut s.pressure,
-            &mut s.sxx,
-            &mut s.sxy,
-            &mut s.syy,
-        ] {
+        for v in [&mut s.px, &mut s.py, &mut s.rho, &mut s.pressure] {
             v.clear();
             v.reserve(n);
         }
+        s.rec.clear();
+        s.rec.reserve(n);
         s.slot_of.clear();
         s.slot_of.resize(n, u32::MAX);
     }
@@ -922,27 +1008,21 @@ impl Controller for SphController {
         let count = order_len;
         {
             let s = &mut self.s;
-            for v in [
-                &mut s.px,
-                &mut s.py,
-                &mut s.vx,
-                &mut s.vy,
-                &mut s.pressure,
-                &mut s.sxx,
-                &mut s.sxy,
-                &mut s.syy,
-            ] {
+            for v in [&mut s.px, &mut s.py, &mut s.pressure] {
                 v.clear();
                 v.resize(count, 0.0);
             }
+            s.rec.clear();
+            s.rec.resize(count, [0.0; 8]);
             s.slot_of.iter_mut().for_each(|x| *x = u32::MAX);
             let mut a = 0;
             let mut place = |i: usize| {
                 s.slot_of[i] = a as u32;
-                s.px[a] = self.q[i].x;
-                s.py[a] = self.q[i].y;
-                s.vx[a] = self.vel[i].x;
-                s.vy[a] = self.vel[i].y;
+                let (q, v) = (self.q[i], self.vel[i]);
+                s.px[a] = q.x;
+                s.py[a] = q.y;
+                let r = &mut s.rec[a];
+                (r[X], r[Y], r[VX], r[VY]) = (q.x, q.y, v.x, v.y);
                 a += 1;
             };
             match p.search {
@@ -974,17 +1054,31 @@ impl Controller for SphController {
             self.detections += 1;
             self.memory.insert(detector::place(&p.detector, self.q[i], cmd));
         }
-        if self.memory.points().len() > POINT_GRID_THRESHOLD {
-            if self.point_grid_rev != Some(self.memory.revision()) {
-                self.point_grid.build(self.memory.points(), self.kernel_obs.cutoff, |_| true);
-                self.point_grid_rev = Some(self.memory.revision());
+        if self.points_rev != Some(self.memory.revision()) {
+            let pts = self.memory.points();
+            let s = &mut self.s;
+            s.ox.clear();
+            s.oy.clear();
+            self.point_grid_on = pts.len() > POINT_GRID_THRESHOLD;
+            if self.point_grid_on {
+                self.point_grid.build(pts, self.kernel_obs.cutoff, |_| true);
+                for &k in self.point_grid.order() {
+                    s.ox.push(pts[k as usize].x);
+                    s.oy.push(pts[k as usize].y);
+                }
+            } else {
+                s.ox.extend(pts.iter().map(|p| p.x));
+                s.oy.extend(pts.iter().map(|p| p.y));
             }
-        } else {
-            self.point_grid_rev = None;
+            self.points_rev = Some(self.memory.revision());
         }
 
         self.pass_stress(count);
         self.pass_force(count);
+        let point_side = self.point_side();
+        if point_side {
+            self.obstacle_pass(obs, count);
+        }
 
         // Sum the terms, integrate (eq. 9, 14) and convert (eq. 15).
         for (i, out_i) in out.iter_mut().enumerate() {
@@ -1005,10 +1099,13 @@ impl Controller for SphController {
             let terms = ForceTerms {
                 density: self.s.rho[a],
                 pressure: self.s.pressure[a],
-                sph: Vector::new(self.s.fx[a], self.s.fy[a]),
-                repulsion: Vector::new(self.s.rx[a], self.s.ry[a]) * p.k_rep,
+                sph: Vector::new(self.s.f[a][0], self.s.f[a][1]),
+                repulsion: Vector::new(self.s.f[a][2], self.s.f[a][3]) * p.k_rep,
                 position: (obs.targets.get(i) - q) * p.k_p - damped * p.k_d,
-                obstacle: if p.detector.enabled {
+                obstacle: if point_side {
+                    let [fx, fy] = self.s.fo[a];
+                    if self.s.ox.is_empty() { Vector::zeros() } else { self.obstacle_gain(fx, fy) }
+                } else if p.detector.enabled {
                     self.obstacle_force(q, sqrt((obs.targets.get(i) - q).norm_squared()))
                 } else {
                     Vector::zeros()

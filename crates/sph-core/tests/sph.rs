@@ -232,6 +232,61 @@ fn grid_matches_all_pairs_with_robots_on_cell_borders() {
     grid_and_pairs(&p, &hd, &v, Vector::new(0.5, 0.5), params);
 }
 
+/// One step with collision points; returns the obstacle terms.
+fn obstacle_terms(
+    params: SphParams,
+    pos: &[Vector],
+    head: &[Real],
+    goals: &[Vector],
+    pts: &[Vector],
+) -> Vec<Vector> {
+    let mut c = SphController::new(params, pos.len()).unwrap();
+    for p in pts {
+        c.add_collision_point(*p).unwrap();
+    }
+    let robots = obs_at(pos, head);
+    let mut out = vec![Command::default(); pos.len()];
+    c.step(&Observation::new(&robots, Targets::PerRobot(goals)), &mut out).unwrap();
+    c.force_terms().iter().map(|t| t.obstacle).collect()
+}
+
+#[test]
+fn obstacle_term_from_the_points_side_equals_the_per_robot_sum() {
+    // The grid search sums eq. 13 from the points' side (each point queries the robots'
+    // grid); all-pairs asks per robot. Both add a robot's points in the same order, so the
+    // terms must be identical to the bit, with and without the goal horizon, below and above
+    // the point-grid threshold, and with a wider obstacle kernel (which falls back to the
+    // per-robot query in the grid search too).
+    let mut rng = SplitMix64::new(11);
+    let (pos, hd) = random_swarm(&mut rng, 300, 3.0);
+    let goals: Vec<Vector> =
+        (0..300).map(|_| Vector::new(rng.uniform(0.0, 3.0), rng.uniform(0.0, 3.0))).collect();
+    for npts in [5usize, 30, 200] {
+        let pts: Vec<Vector> =
+            (0..npts).map(|_| Vector::new(rng.uniform(-0.2, 3.2), rng.uniform(-0.2, 3.2))).collect();
+        for params in [
+            SphParams::default(),
+            SphParams { goal_horizon: None, ..SphParams::default() },
+            SphParams { h_obs: Some(0.3), ..SphParams::default() },
+            SphParams { max_obs_accel: Some(0.5), ..SphParams::default() },
+        ] {
+            let g =
+                obstacle_terms(SphParams { search: NeighborSearch::Grid, ..params }, &pos, &hd, &goals, &pts);
+            let a = obstacle_terms(
+                SphParams { search: NeighborSearch::AllPairs, ..params },
+                &pos,
+                &hd,
+                &goals,
+                &pts,
+            );
+            assert!(a.iter().filter(|f| f.norm() > 0.0).count() > npts.min(10), "points reach robots");
+            for (i, (x, y)) in g.iter().zip(&a).enumerate() {
+                assert_eq!(x, y, "robot {i}, {npts} points, {params:?}");
+            }
+        }
+    }
+}
+
 /// Straight from the equations, in f64, every pair: the reference for the passes.
 fn naive_reference(params: &SphParams, q: &[Vector], v: &[Vector]) -> Vec<(f64, [f64; 2], [f64; 2])> {
     let h = params.h as f64;
