@@ -581,17 +581,25 @@ impl SphController {
         Ok(())
     }
 
-    fn pressure(&self, rho: Real) -> Real {
-        let p = &self.params;
-        let ratio = rho / p.rest_density;
-        let pow = if p.gamma == 7.0 {
-            let r2 = ratio * ratio;
-            r2 * r2 * r2 * ratio
-        } else {
-            nalgebra::ComplexField::powf(ratio, p.gamma)
+    /// The Tait equation of state (eq. 5) for every slot, `rho` → `out`.
+    fn pressures(p: &SphParams, rho: &[Real], out: &mut [Real]) {
+        let eos = |pow: Real| {
+            let pr = p.stiffness * p.rest_density * (pow - 1.0);
+            if p.options.clamp_negative_pressure && pr < 0.0 { 0.0 } else { pr }
         };
-        let pr = p.stiffness * p.rest_density * (pow - 1.0);
-        if p.options.clamp_negative_pressure && pr < 0.0 { 0.0 } else { pr }
+        // Two loops, not a branch per robot: the optimiser treats `powf` as pure and would
+        // otherwise evaluate it for every robot even with γ = 7.
+        if p.gamma == 7.0 {
+            for (o, &rho) in out.iter_mut().zip(rho) {
+                let ratio = rho / p.rest_density;
+                let r2 = ratio * ratio;
+                *o = eos(r2 * r2 * r2 * ratio);
+            }
+        } else {
+            for (o, &rho) in out.iter_mut().zip(rho) {
+                *o = eos(nalgebra::ComplexField::powf(rho / p.rest_density, p.gamma));
+            }
+        }
     }
 
     /// Pass 1: the pair list and the density, in slot order. Each unordered pair of
@@ -670,11 +678,8 @@ impl SphController {
         let mu = self.params.viscosity;
         let f = self.params.options.stress.factor();
         let c_grad = -2.0 * self.kernel.inv_h2;
-        for a in 0..count {
-            let pr = self.pressure(self.s.rho[a]);
-            self.s.pressure[a] = pr;
-        }
         let s = &mut self.s;
+        Self::pressures(&self.params, &s.rho[..count], &mut s.pressure[..count]);
         s.l.clear();
         s.l.resize(count, [0.0; 4]);
         let l = &mut s.l[..count];
