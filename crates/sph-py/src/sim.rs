@@ -7,18 +7,13 @@ use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
+use sph_core::Controller;
 use sph_core::math::Real;
 use sph_core::registry::ControllerKind;
-use sph_core::rng::SplitMix64;
-use sph_core::{Command, Contact, Controller, Observation, RobotObservation, Targets, Vector};
-use sph_sim::convert::{na_from_array, na_to_array};
-use sph_sim::robot::Motor;
-use sph_sim::scenario::{BUILTIN_NAMES, ROBOT_RADIUS};
-use sph_sim::trial::place_robots;
-use sph_sim::world::{ObstacleId, Touch, World};
+use sph_sim::scenario::BUILTIN_NAMES;
 use sph_sim::{
     BatchOptions, ControllerFactory, ControllerSpec, Job, ProfileName, RobotProfile, Row, Scenario, SimError,
-    TrialRecord, run_batch,
+    Trial, TrialOptions, TrialRecord, run_batch,
 };
 
 use crate::controller::{PyController, parse_kind};
@@ -555,230 +550,8 @@ pub fn run_trials(
 // ---------------------------------------------------------------------------------------------
 // Simulation: one trial, a control cycle at a time.
 
-/// The trial loop of `sph_sim::trial::run_trial`, split at the control cycle. Kept in step
-/// with it: `tests/test_sim.py` checks that a Simulation run to the end gives run_trial's
-/// record, field for field.
-struct SimState {
-    seed: u64,
-    controller: Box<dyn Controller>,
-    world: World,
-    motors: Vec<Motor>,
-    noise_rng: SplitMix64,
-    profile: RobotProfile,
-    goal: Vector,
-    goal_r2: Real,
-    vmax_goal: Real,
-    uses_contacts: bool,
-    max_cycles: u64,
-    period: Real,
-    period_s: f64,
-    per_cycle: u64,
-    obs: Vec<RobotObservation>,
-    cmds: Vec<Command>,
-    contacts: Vec<Option<Contact>>,
-    touching_prev: Vec<Vec<ObstacleId>>,
-    touch_buf: Vec<Touch>,
-    prev: Vec<Vector>,
-    headings: Vec<Real>,
-    path: Vec<f64>,
-    min_dist: f64,
-    true_contacts: usize,
-    wall_contacts: usize,
-    trajectory: Vec<Vec<[Real; 2]>>,
-    invalid: Option<String>,
-    time_to_goal: Option<f64>,
-    step_index: u64,
-    cycle: u64,
-    done: bool,
-}
-
-/// Standard normal deviate, exactly as `sph_sim::trial` draws it (Box–Muller).
-fn gaussian(rng: &mut SplitMix64) -> Real {
-    let u1 = rng.uniform_f64(f64::MIN_POSITIVE, 1.0);
-    let u2 = rng.uniform_f64(0.0, 1.0);
-    ((-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()) as Real
-}
-
-impl SimState {
-    fn new(
-        scenario: &Scenario,
-        controller: Box<dyn Controller>,
-        profile: RobotProfile,
-        seed: u64,
-    ) -> Result<SimState, SimError> {
-        let n = scenario.robots.count;
-        let poses = place_robots(scenario, seed)?;
-        let world = World::new(scenario, &poses)?;
-        let dt_sub = world.dt();
-        let period = controller.period();
-        let period = if period.is_finite() && period > 0.0 { period } else { 0.1 };
-        let mut s = SimState {
-            seed,
-            uses_contacts: controller.uses_contacts(),
-            controller,
-            per_cycle: ((period / dt_sub).round() as u64).max(1),
-            motors: (0..n).map(|_| Motor::new(profile, dt_sub)).collect(),
-            world,
-            noise_rng: SplitMix64::new(seed ^ 0xA076_1D64_78BD_642F),
-            profile,
-            goal: na_from_array(scenario.goal.point),
-            goal_r2: scenario.goal.radius * scenario.goal.radius,
-            vmax_goal: scenario.goal.speed_threshold,
-            max_cycles: (scenario.time_limit / period).round() as u64,
-            period,
-            period_s: (period as f64 * 1e6).round() / 1e6,
-            obs: vec![RobotObservation::default(); n],
-            cmds: vec![Command::default(); n],
-            contacts: vec![None; n],
-            touching_prev: vec![Vec::new(); n],
-            touch_buf: Vec::new(),
-            prev: poses.iter().map(|p| p.0).collect(),
-            headings: poses.iter().map(|p| p.1).collect(),
-            path: vec![0.0; n],
-            min_dist: f64::INFINITY,
-            true_contacts: 0,
-            wall_contacts: 0,
-            trajectory: Vec::new(),
-            invalid: None,
-            time_to_goal: None,
-            step_index: 0,
-            cycle: 0,
-            done: false,
-        };
-        s.measure();
-        Ok(s)
-    }
-
-    /// The top of run_trial's loop: measure, record, and test for the end.
-    fn measure(&mut self) {
-        let n = self.obs.len();
-        let mut all_in = true;
-        let mut max_speed: Real = 0.0;
-        for i in 0..n {
-            let (p, h) = self.world.pose(i);
-            if !self.world.inside_field(i, ROBOT_RADIUS) {
-                self.invalid = Some(format!(
-                    "robot {i} at ({}, {}) is {} at t = {:.1} s",
-                    p.x,
-                    p.y,
-                    if p.x.is_finite() && p.y.is_finite() { "outside the walls" } else { "not finite" },
-                    self.cycle as f64 * self.period_s
-                ));
-                break;
-            }
-            if self.cycle > 0 {
-                let d = (p - self.prev[i]).norm();
-                self.path[i] += d as f64;
-                max_speed = max_speed.max(d / self.period);
-            }
-            all_in &= (p - self.goal).norm_squared() <= self.goal_r2;
-            self.prev[i] = p;
-            self.headings[i] = h;
-            let mut m = p;
-            if self.profile.position_noise > 0.0 {
-                m.x += self.profile.position_noise * gaussian(&mut self.noise_rng);
-                m.y += self.profile.position_noise * gaussian(&mut self.noise_rng);
-            }
-            self.obs[i] = RobotObservation::new(
-                Vector::new(self.profile.quantise_position(m.x), self.profile.quantise_position(m.y)),
-                self.profile.quantise_heading(h),
-            );
-        }
-        if self.invalid.is_some() {
-            self.done = true;
-            return;
-        }
-        for i in 0..n {
-            for j in i + 1..n {
-                self.min_dist = self.min_dist.min((self.prev[i] - self.prev[j]).norm() as f64);
-            }
-        }
-        self.trajectory.push(self.prev.iter().map(|p| na_to_array(*p)).collect());
-        if self.cycle > 0 && all_in && max_speed <= self.vmax_goal {
-            self.time_to_goal = Some(self.cycle as f64 * self.period_s);
-            self.done = true;
-        } else if self.cycle >= self.max_cycles {
-            self.done = true;
-        }
-    }
-
-    /// One control cycle: the controller, the motors, the physics substeps, then measure.
-    fn advance(&mut self) {
-        if self.done {
-            return;
-        }
-        let mut o = Observation::new(&self.obs, Targets::Single(self.goal));
-        if self.uses_contacts {
-            o = o.with_contacts(&self.contacts);
-        }
-        if let Err(e) = self.controller.step(&o, &mut self.cmds) {
-            self.invalid =
-                Some(format!("controller error at t = {:.1} s: {e}", self.cycle as f64 * self.period_s));
-            self.done = true;
-            return;
-        }
-        for (m, c) in self.motors.iter_mut().zip(&self.cmds) {
-            m.send(self.step_index, c.wheels);
-        }
-        self.contacts.iter_mut().for_each(|c| *c = None);
-        let n = self.obs.len();
-        for _ in 0..self.per_cycle {
-            for (i, m) in self.motors.iter_mut().enumerate() {
-                let w = m.update(self.step_index);
-                let (v, omega) = m.unicycle(w);
-                self.world.drive(i, v, omega);
-            }
-            self.world.step();
-            self.step_index += 1;
-            for i in 0..n {
-                self.touch_buf.clear();
-                self.world.touches(i, &mut self.touch_buf);
-                let prev_t = &mut self.touching_prev[i];
-                for t in &self.touch_buf {
-                    if !prev_t.contains(&t.obstacle) {
-                        self.true_contacts += 1;
-                        if matches!(t.obstacle, ObstacleId::Wall(_)) {
-                            self.wall_contacts += 1;
-                        }
-                    }
-                }
-                prev_t.clear();
-                prev_t.extend(self.touch_buf.iter().map(|t| t.obstacle));
-                if let Some(t) = self.touch_buf.first() {
-                    self.contacts[i] = Some(Contact { point: t.point, normal: t.normal });
-                }
-            }
-        }
-        self.cycle += 1;
-        self.measure();
-    }
-
-    fn record(&self, with_trajectory: bool) -> TrialRecord {
-        let n = self.obs.len();
-        let points: Vec<[Real; 2]> =
-            self.controller.collision_points().iter().map(|p| na_to_array(*p)).collect();
-        let final_positions: Vec<[Real; 2]> = (0..n).map(|i| na_to_array(self.world.pose(i).0)).collect();
-        let valid = self.invalid.is_none();
-        let mean_path = if n > 0 { self.path.iter().sum::<f64>() / n as f64 } else { 0.0 };
-        TrialRecord {
-            seed: self.seed,
-            success: valid && self.time_to_goal.is_some(),
-            valid,
-            invalid_reason: self.invalid.clone(),
-            time_to_goal_s: if valid { self.time_to_goal } else { None },
-            sim_time_s: self.cycle as f64 * self.period_s,
-            path_length_m: self.path.clone(),
-            mean_path_length_m: mean_path,
-            collision_points_detected: points.len(),
-            collision_points: points,
-            true_contacts: self.true_contacts,
-            true_wall_contacts: self.wall_contacts,
-            min_inter_robot_distance_m: if self.min_dist.is_finite() { self.min_dist } else { 0.0 },
-            final_positions,
-            trajectory: with_trajectory.then(|| self.trajectory.clone()),
-        }
-    }
-}
+/// The trial a Simulation steps: sph-sim's own trial loop, over the controller it owns.
+type SimState = Trial<Box<dyn Controller>>;
 
 /// One trial in the simulator, a control cycle at a time.
 ///
@@ -821,8 +594,10 @@ impl PySimulation {
         let profile = profile_arg(profile)?;
         let ctrl = spec.build(s.robots.count, seed.0).map_err(sim_err)?;
         let controller_name = ctrl.name();
+        // The trajectory is always kept: `trajectory` and `record()` return it.
+        let opts = TrialOptions { profile, seed: seed.0, record_trajectory: true };
         let state = py
-            .detach(|| errors::guard(|| SimState::new(&s, ctrl, profile, seed.0)))
+            .detach(|| errors::guard(|| SimState::new(&s, ctrl, &opts)))
             .map_err(|p| errors::internal("Simulation", p))?
             .map_err(sim_err)?;
         Ok(PySimulation { state: Mutex::new(state), scenario: scenario_obj, controller_name })
@@ -832,85 +607,77 @@ impl PySimulation {
     /// once the trial has ended.
     fn step(&mut self, py: Python<'_>) -> PyResult<bool> {
         let st = self.state.get_mut().unwrap_or_else(|e| e.into_inner());
-        py.detach(|| errors::guard(|| st.advance())).map_err(|p| errors::internal("Simulation.step", p))?;
-        Ok(st.done)
+        let outcome =
+            py.detach(|| errors::guard(|| st.step())).map_err(|p| errors::internal("Simulation.step", p))?;
+        Ok(outcome.is_finished())
     }
 
     /// Run to the end of the trial (success, time limit or invalid) and return its record.
     fn run(&mut self, py: Python<'_>) -> PyResult<PyTrial> {
         let st = self.state.get_mut().unwrap_or_else(|e| e.into_inner());
-        py.detach(|| {
-            errors::guard(|| {
-                while !st.done {
-                    st.advance();
-                }
-            })
-        })
-        .map_err(|p| errors::internal("Simulation.run", p))?;
+        py.detach(|| errors::guard(|| st.run_to_end())).map_err(|p| errors::internal("Simulation.run", p))?;
         self.record(py)
     }
 
     /// The record so far (final once done), with the trajectory.
     fn record(&self, py: Python<'_>) -> PyResult<PyTrial> {
-        Ok(PyTrial { record: self.state().record(true), scenario: self.scenario.clone_ref(py) })
+        Ok(PyTrial { record: self.state().record(), scenario: self.scenario.clone_ref(py) })
     }
 
     /// True body centres now, (N, 2), m.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        conv::vectors_to_py(py, &self.state().prev)
+        conv::vectors_to_py(py, self.state().positions())
     }
 
     /// True headings now, (N,), rad.
     #[getter]
     fn headings<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let h: Vec<f64> = self.state().headings.iter().map(|&x| x as f64).collect();
+        let h: Vec<f64> = self.state().headings().iter().map(|&x| x as f64).collect();
         PyArray1::from_vec(py, h)
     }
 
     /// The collision points the controller has inferred so far, (M, 2), m.
     #[getter]
     fn collision_points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        conv::vectors_to_py(py, self.state().controller.collision_points())
+        conv::vectors_to_py(py, self.state().collision_points())
     }
 
     /// Body centres every control cycle so far, (T, N, 2), m (T = cycles + 1).
     #[getter]
     fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let st = self.state();
-        trajectory_array(py, &st.trajectory, st.obs.len())
+        trajectory_array(py, st.trajectory().unwrap_or_default(), st.robot_count())
     }
 
     /// Simulated time, s.
     #[getter]
     fn time(&self) -> f64 {
-        let st = self.state();
-        st.cycle as f64 * st.period_s
+        self.state().time()
     }
 
     /// Whether the trial has ended (success, time limit, or invalid).
     #[getter]
     fn done(&self) -> bool {
-        self.state().done
+        self.state().is_finished()
     }
 
     /// Whether the success test has passed (all robots in the goal disc and slow enough).
     #[getter]
     fn success(&self) -> bool {
-        let st = self.state();
-        st.invalid.is_none() && st.time_to_goal.is_some()
+        self.state().is_success()
     }
 
     /// False once a NaN, a robot outside the walls or a controller error ended the trial.
     #[getter]
     fn valid(&self) -> bool {
-        self.state().invalid.is_none()
+        self.state().is_valid()
     }
 
     /// The trial seed.
     #[getter]
     fn seed(&self) -> u64 {
-        self.state().seed
+        self.state().seed()
     }
 
     /// The controller's name.
@@ -931,9 +698,9 @@ impl PySimulation {
             "<Simulation {} / {} / seed {}: t = {} s{}>",
             self.scenario.get().label,
             self.controller_name,
-            st.seed,
-            st.cycle as f64 * st.period_s,
-            if st.done { ", done" } else { "" }
+            st.seed(),
+            st.time(),
+            if st.is_finished() { ", done" } else { "" }
         )
     }
 }

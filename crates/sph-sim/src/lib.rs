@@ -55,7 +55,7 @@ pub use controllers::{ControllerFactory, ControllerSpec};
 pub use error::SimError;
 pub use profile::{ProfileName, RobotProfile};
 pub use scenario::{Obstacle, Scenario};
-pub use trial::{TrialOptions, TrialRecord, run_trial};
+pub use trial::{StepOutcome, Trial, TrialOptions, TrialRecord, run_trial};
 pub use world::World;
 
 /// The crate version.

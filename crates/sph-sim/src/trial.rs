@@ -120,181 +120,475 @@ fn gaussian(rng: &mut SplitMix64) -> Real {
     ((-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()) as Real
 }
 
-/// Run one trial of `controller` (already built for `scenario.robots.count` robots).
+/// How a trial stands after a control cycle ([`Trial::step`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum StepOutcome {
+    /// The trial goes on: the next [`Trial::step`] runs another control cycle.
+    Running,
+    /// The success test passed (every robot in the goal disc and slow enough).
+    Success,
+    /// The time limit was reached without success.
+    TimeLimit,
+    /// A non-finite pose, a robot outside the walls or a controller error ended the trial
+    /// ([`Trial::invalid_reason`] says which).
+    Invalid,
+}
+
+impl StepOutcome {
+    /// Whether the trial has ended (anything but [`StepOutcome::Running`]).
+    pub fn is_finished(self) -> bool {
+        self != StepOutcome::Running
+    }
+}
+
+/// The controller a trial drives: as given, or wrapped for latency compensation.
+enum Driven<C: Controller> {
+    Plain(C),
+    Compensated(LatencyCompensated<C>),
+}
+
+impl<C: Controller> Driven<C> {
+    fn step(&mut self, obs: &Observation<'_>, out: &mut [Command]) -> Result<(), sph_core::CoreError> {
+        match self {
+            Driven::Plain(c) => c.step(obs, out),
+            Driven::Compensated(c) => c.step(obs, out),
+        }
+    }
+
+    fn inner(&self) -> &C {
+        match self {
+            Driven::Plain(c) => c,
+            Driven::Compensated(c) => c.inner(),
+        }
+    }
+
+    fn collision_points(&self) -> &[Vector] {
+        self.inner().collision_points()
+    }
+}
+
+/// One trial, a control cycle at a time: the only trial loop ([`run_trial`] and the Python
+/// `Simulation` are built on it).
+///
+/// [`Trial::new`] places the robots, builds the world and takes the first measurement (cycle
+/// 0, time 0); each [`Trial::step`] runs one control cycle — the controller on the measured
+/// poses, the commands into the motor model, the physics substeps with contact bookkeeping —
+/// then measures again and applies the success test and the time limit (the protocol of the
+/// [module docs](self)). Once finished, `step` does nothing. [`Trial::record`] is the record
+/// so far; [`Trial::finish`] the final one, equal to what [`run_trial`] returns for the same
+/// controller and options.
+///
+/// `C` is any controller, owned (`Box<dyn Controller>`, a concrete type) or borrowed
+/// (`&mut dyn Controller`); when the profile's latency compensation is active it is wrapped in
+/// [`LatencyCompensated`] for the trial.
+///
+/// ```
+/// use sph_core::registry::ControllerKind;
+/// use sph_sim::{ControllerFactory, ControllerSpec, RobotProfile, Scenario, StepOutcome, Trial, TrialOptions};
+///
+/// let mut field = Scenario::builtin("barricade")?;
+/// field.time_limit = 1.0;
+/// let spec = ControllerSpec::for_scenario(ControllerKind::Bound, &field, "barricade")?;
+/// let opts = TrialOptions { profile: RobotProfile::IDEAL, seed: 7, record_trajectory: false };
+/// let mut trial = Trial::new(&field, spec.build(field.robots.count, 7)?, &opts)?;
+/// assert_eq!((trial.cycle(), trial.time()), (0, 0.0));
+/// let start = trial.positions().to_vec();
+/// assert_eq!(trial.step(), StepOutcome::Running);
+/// assert_eq!(trial.time(), 0.1);
+/// assert!(trial.positions().iter().zip(&start).all(|(p, q)| p != q)); // everyone drove
+/// assert_eq!(trial.commands().len(), field.robots.count);
+/// while !trial.step().is_finished() {}
+/// assert_eq!(trial.outcome(), StepOutcome::TimeLimit); // the wall is in the way
+/// let record = trial.finish();
+/// assert!(record.valid && !record.success && record.sim_time_s == 1.0);
+/// # Ok::<(), sph_sim::SimError>(())
+/// ```
+pub struct Trial<C: Controller> {
+    controller: Driven<C>,
+    world: World,
+    motors: Vec<Motor>,
+    noise_rng: SplitMix64,
+    profile: RobotProfile,
+    seed: u64,
+    goal: Vector,
+    goal_r2: Real,
+    vmax_goal: Real,
+    uses_contacts: bool,
+    max_cycles: u64,
+    period: Real,
+    /// The period read as a decimal (0.1, not 0.100000001490116): reported times are
+    /// cycles × this.
+    period_s: f64,
+    /// Substeps per control cycle.
+    per_cycle: u64,
+    obs: Vec<RobotObservation>,
+    cmds: Vec<Command>,
+    contacts: Vec<Option<Contact>>,
+    touching_prev: Vec<Vec<ObstacleId>>,
+    touch_buf: Vec<Touch>,
+    /// True body centres and headings at the last measurement.
+    prev: Vec<Vector>,
+    headings: Vec<Real>,
+    path: Vec<f64>,
+    min_dist: f64,
+    true_contacts: usize,
+    wall_contacts: usize,
+    trajectory: Option<Vec<Vec<[Real; 2]>>>,
+    invalid: Option<String>,
+    time_to_goal: Option<f64>,
+    step_index: u64,
+    cycle: u64,
+    outcome: StepOutcome,
+}
+
+impl<C: Controller> Trial<C> {
+    /// Start a trial of `controller` (already built for `scenario.robots.count` robots): place
+    /// the robots from `opts.seed`, build the world and measure the start poses.
+    ///
+    /// # Errors
+    /// Latency-compensation parameters that do not validate ([`SimError::Controller`]), a
+    /// placement failure ([`SimError::Placement`]) or a world that cannot be built; everything
+    /// that goes wrong later is recorded as an invalid trial.
+    pub fn new(scenario: &Scenario, controller: C, opts: &TrialOptions) -> Result<Trial<C>, SimError> {
+        let n = scenario.robots.count;
+        let latency = opts.profile.latency_params(scenario);
+        latency
+            .validate()
+            .map_err(|source| SimError::Controller { controller: controller.name().to_owned(), source })?;
+        let controller = if latency.is_active() {
+            let name = controller.name().to_owned();
+            Driven::Compensated(
+                LatencyCompensated::new(controller, latency)
+                    .map_err(|source| SimError::Controller { controller: name, source })?,
+            )
+        } else {
+            Driven::Plain(controller)
+        };
+        let poses = place_robots(scenario, opts.seed)?;
+        let world = World::new(scenario, &poses)?;
+        let dt_sub = world.dt();
+        let period = controller.inner().period();
+        let period = if period.is_finite() && period > 0.0 { period } else { 0.1 };
+        let mut trial = Trial {
+            uses_contacts: controller.inner().uses_contacts(),
+            controller,
+            world,
+            // Substeps per control cycle: the scenario's substep size, at the controller's period.
+            per_cycle: ((period / dt_sub).round() as u64).max(1),
+            motors: (0..n).map(|_| Motor::new(opts.profile, dt_sub)).collect(),
+            noise_rng: SplitMix64::new(opts.seed ^ 0xA076_1D64_78BD_642F),
+            profile: opts.profile,
+            seed: opts.seed,
+            goal: na_from_array(scenario.goal.point),
+            goal_r2: scenario.goal.radius * scenario.goal.radius,
+            vmax_goal: scenario.goal.speed_threshold,
+            max_cycles: (scenario.time_limit / period).round() as u64,
+            period,
+            period_s: (period as f64 * 1e6).round() / 1e6,
+            obs: vec![RobotObservation::default(); n],
+            cmds: vec![Command::default(); n],
+            contacts: vec![None; n],
+            touching_prev: vec![Vec::new(); n],
+            touch_buf: Vec::new(),
+            prev: poses.iter().map(|p| p.0).collect(),
+            headings: poses.iter().map(|p| p.1).collect(),
+            path: vec![0.0; n],
+            min_dist: f64::INFINITY,
+            true_contacts: 0,
+            wall_contacts: 0,
+            trajectory: opts.record_trajectory.then(Vec::new),
+            invalid: None,
+            time_to_goal: None,
+            step_index: 0,
+            cycle: 0,
+            outcome: StepOutcome::Running,
+        };
+        trial.measure();
+        Ok(trial)
+    }
+
+    /// Measure: true poses, then the profile's noise and quantisation into the observations;
+    /// the path, distance and trajectory bookkeeping; the validity and success tests and the
+    /// time limit.
+    fn measure(&mut self) {
+        let n = self.obs.len();
+        let mut all_in = true;
+        let mut max_speed: Real = 0.0;
+        for i in 0..n {
+            let (p, h) = self.world.pose(i);
+            if !self.world.inside_field(i, ROBOT_RADIUS) {
+                self.invalid = Some(format!(
+                    "robot {i} at ({}, {}) is {} at t = {:.1} s",
+                    p.x,
+                    p.y,
+                    if p.x.is_finite() && p.y.is_finite() { "outside the walls" } else { "not finite" },
+                    self.time()
+                ));
+                self.outcome = StepOutcome::Invalid;
+                return;
+            }
+            if self.cycle > 0 {
+                let d = (p - self.prev[i]).norm();
+                self.path[i] += d as f64;
+                max_speed = max_speed.max(d / self.period);
+            }
+            all_in &= (p - self.goal).norm_squared() <= self.goal_r2;
+            self.prev[i] = p;
+            self.headings[i] = h;
+            let mut m = p;
+            if self.profile.position_noise > 0.0 {
+                m.x += self.profile.position_noise * gaussian(&mut self.noise_rng);
+                m.y += self.profile.position_noise * gaussian(&mut self.noise_rng);
+            }
+            self.obs[i] = RobotObservation::new(
+                Vector::new(self.profile.quantise_position(m.x), self.profile.quantise_position(m.y)),
+                self.profile.quantise_heading(h),
+            );
+        }
+        for i in 0..n {
+            for j in i + 1..n {
+                self.min_dist = self.min_dist.min((self.prev[i] - self.prev[j]).norm() as f64);
+            }
+        }
+        if let Some(t) = self.trajectory.as_mut() {
+            t.push(self.prev.iter().map(|p| na_to_array(*p)).collect());
+        }
+        if self.cycle > 0 && all_in && max_speed <= self.vmax_goal {
+            self.time_to_goal = Some(self.time());
+            self.outcome = StepOutcome::Success;
+        } else if self.cycle >= self.max_cycles {
+            self.outcome = StepOutcome::TimeLimit;
+        }
+    }
+
+    /// Run one control cycle — the controller on the current observations (and, for a
+    /// contact-aware controller, the contacts latched over the last cycle), the commands into
+    /// the motor model, the physics substeps with the drive enforced in each — then measure and
+    /// test for the end. Returns the outcome; on a finished trial does nothing and returns it
+    /// again.
+    ///
+    /// Nothing here fails: a controller error or a robot that leaves the field makes the trial
+    /// invalid ([`StepOutcome::Invalid`], [`Trial::invalid_reason`]).
+    pub fn step(&mut self) -> StepOutcome {
+        if self.outcome.is_finished() {
+            return self.outcome;
+        }
+        // Control.
+        let mut o = Observation::new(&self.obs, Targets::Single(self.goal));
+        if self.uses_contacts {
+            o = o.with_contacts(&self.contacts);
+        }
+        if let Err(e) = self.controller.step(&o, &mut self.cmds) {
+            self.invalid = Some(format!("controller error at t = {:.1} s: {e}", self.time()));
+            self.outcome = StepOutcome::Invalid;
+            return self.outcome;
+        }
+        for (m, c) in self.motors.iter_mut().zip(&self.cmds) {
+            m.send(self.step_index, c.wheels);
+        }
+        self.contacts.iter_mut().for_each(|c| *c = None);
+
+        // Physics substeps with the drive model enforced in each.
+        let n = self.obs.len();
+        for _ in 0..self.per_cycle {
+            for (i, m) in self.motors.iter_mut().enumerate() {
+                let w = m.update(self.step_index);
+                let (v, omega) = m.unicycle(w);
+                self.world.drive(i, v, omega);
+            }
+            self.world.step();
+            self.step_index += 1;
+            for i in 0..n {
+                self.touch_buf.clear();
+                self.world.touches(i, &mut self.touch_buf);
+                let prev_t = &mut self.touching_prev[i];
+                for t in &self.touch_buf {
+                    if !prev_t.contains(&t.obstacle) {
+                        self.true_contacts += 1;
+                        if matches!(t.obstacle, ObstacleId::Wall(_)) {
+                            self.wall_contacts += 1;
+                        }
+                    }
+                }
+                prev_t.clear();
+                prev_t.extend(self.touch_buf.iter().map(|t| t.obstacle));
+                if let Some(t) = self.touch_buf.first() {
+                    self.contacts[i] = Some(Contact { point: t.point, normal: t.normal });
+                }
+            }
+        }
+        self.cycle += 1;
+        self.measure();
+        self.outcome
+    }
+
+    /// Step until the trial ends; returns how it ended.
+    pub fn run_to_end(&mut self) -> StepOutcome {
+        while !self.step().is_finished() {}
+        self.outcome
+    }
+
+    /// How the trial stands: [`StepOutcome::Running`] until it ends.
+    pub fn outcome(&self) -> StepOutcome {
+        self.outcome
+    }
+
+    /// Whether the trial has ended (success, time limit or invalid).
+    pub fn is_finished(&self) -> bool {
+        self.outcome.is_finished()
+    }
+
+    /// Whether the success test has passed (in a valid trial).
+    pub fn is_success(&self) -> bool {
+        self.invalid.is_none() && self.time_to_goal.is_some()
+    }
+
+    /// False once a non-finite pose, a robot outside the walls or a controller error ended
+    /// the trial.
+    pub fn is_valid(&self) -> bool {
+        self.invalid.is_none()
+    }
+
+    /// Why the trial is invalid.
+    pub fn invalid_reason(&self) -> Option<&str> {
+        self.invalid.as_deref()
+    }
+
+    /// Time of the passing success test, s.
+    pub fn time_to_goal(&self) -> Option<f64> {
+        self.time_to_goal
+    }
+
+    /// Control cycles run so far.
+    pub fn cycle(&self) -> u64 {
+        self.cycle
+    }
+
+    /// Simulated time, s: cycles × the control period (read as a decimal, so 0.1 s cycles give
+    /// 0.1, 0.2, …, as in the records).
+    pub fn time(&self) -> f64 {
+        self.cycle as f64 * self.period_s
+    }
+
+    /// The control period, s (the controller's, or 0.1 s when it reports no usable one).
+    pub fn period(&self) -> Real {
+        self.period
+    }
+
+    /// The trial seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Number of robots.
+    pub fn robot_count(&self) -> usize {
+        self.obs.len()
+    }
+
+    /// True body centres at the last measurement (the end of the last cycle), m. After an
+    /// invalid measurement, robots from the offending one on keep their previous position.
+    pub fn positions(&self) -> &[Vector] {
+        &self.prev
+    }
+
+    /// True headings at the last measurement, rad.
+    pub fn headings(&self) -> &[Real] {
+        &self.headings
+    }
+
+    /// What the controller sees next cycle: the measured poses with the profile's noise and
+    /// quantisation.
+    pub fn observations(&self) -> &[RobotObservation] {
+        &self.obs
+    }
+
+    /// The commands of the last control cycle (all zero before the first).
+    pub fn commands(&self) -> &[Command] {
+        &self.cmds
+    }
+
+    /// The contacts latched over the last cycle (ground truth: the point and normal of the
+    /// last substep with a contact), per robot; handed to the controller only when it
+    /// [uses contacts](Controller::uses_contacts).
+    pub fn contacts(&self) -> &[Option<Contact>] {
+        &self.contacts
+    }
+
+    /// The collision points the controller has inferred so far, m.
+    pub fn collision_points(&self) -> &[Vector] {
+        self.controller.collision_points()
+    }
+
+    /// Body centres at every measurement so far (`[cycle][robot]`, `cycle() + 1` rows), when
+    /// [`TrialOptions::record_trajectory`] asked for them.
+    pub fn trajectory(&self) -> Option<&[Vec<[Real; 2]>]> {
+        self.trajectory.as_deref()
+    }
+
+    /// The physics world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The controller as given to [`Trial::new`] (without the latency compensator).
+    pub fn controller(&self) -> &C {
+        self.controller.inner()
+    }
+
+    /// The record so far (the final one once finished).
+    pub fn record(&self) -> TrialRecord {
+        self.record_with(self.path.clone(), self.trajectory.clone())
+    }
+
+    /// End the trial where it stands and return its record (call it once
+    /// [`Trial::is_finished`], or after [`Trial::run_to_end`], for the protocol's record).
+    pub fn finish(mut self) -> TrialRecord {
+        let path = std::mem::take(&mut self.path);
+        let trajectory = self.trajectory.take();
+        self.record_with(path, trajectory)
+    }
+
+    fn record_with(&self, path: Vec<f64>, trajectory: Option<Vec<Vec<[Real; 2]>>>) -> TrialRecord {
+        let n = self.robot_count();
+        let points: Vec<[Real; 2]> = self.collision_points().iter().map(|p| na_to_array(*p)).collect();
+        let final_positions: Vec<[Real; 2]> = (0..n).map(|i| na_to_array(self.world.pose(i).0)).collect();
+        let valid = self.invalid.is_none();
+        let mean_path = if n > 0 { path.iter().sum::<f64>() / n as f64 } else { 0.0 };
+        TrialRecord {
+            seed: self.seed,
+            success: valid && self.time_to_goal.is_some(),
+            valid,
+            invalid_reason: self.invalid.clone(),
+            time_to_goal_s: if valid { self.time_to_goal } else { None },
+            sim_time_s: self.time(),
+            path_length_m: path,
+            mean_path_length_m: mean_path,
+            collision_points_detected: points.len(),
+            collision_points: points,
+            true_contacts: self.true_contacts,
+            true_wall_contacts: self.wall_contacts,
+            min_inter_robot_distance_m: if self.min_dist.is_finite() { self.min_dist } else { 0.0 },
+            final_positions,
+            trajectory,
+        }
+    }
+}
+
+/// Run one trial of `controller` (already built for `scenario.robots.count` robots) to the
+/// end: [`Trial::new`], [`Trial::run_to_end`], [`Trial::finish`].
 ///
 /// # Errors
-/// Placement failure, or latency-compensation parameters that do not validate; everything that goes wrong during the trial is recorded in the
-/// returned [`TrialRecord`] as an invalid trial.
+/// As [`Trial::new`]: placement failure, or latency-compensation parameters that do not
+/// validate; everything that goes wrong during the trial is recorded in the returned
+/// [`TrialRecord`] as an invalid trial.
 pub fn run_trial(
     scenario: &Scenario,
     controller: &mut dyn Controller,
     opts: &TrialOptions,
 ) -> Result<TrialRecord, SimError> {
-    let n = scenario.robots.count;
-    let latency = opts.profile.latency_params(scenario);
-    latency
-        .validate()
-        .map_err(|source| SimError::Controller { controller: controller.name().to_owned(), source })?;
-    let mut wrapped;
-    let controller: &mut dyn Controller = if latency.is_active() {
-        let name = controller.name().to_owned();
-        wrapped = LatencyCompensated::new(controller, latency)
-            .map_err(|source| SimError::Controller { controller: name, source })?;
-        &mut wrapped
-    } else {
-        controller
-    };
-    let poses = place_robots(scenario, opts.seed)?;
-    let mut world = World::new(scenario, &poses)?;
-    let dt_sub = world.dt();
-    let period = controller.period();
-    let period = if period.is_finite() && period > 0.0 { period } else { 0.1 };
-    // Substeps per control cycle: the scenario's substep size, at the controller's period.
-    let per_cycle = ((period / dt_sub).round() as u64).max(1);
-    let mut motors: Vec<Motor> = (0..n).map(|_| Motor::new(opts.profile, dt_sub)).collect();
-    let mut noise_rng = SplitMix64::new(opts.seed ^ 0xA076_1D64_78BD_642F);
-    let goal = na_from_array(scenario.goal.point);
-    let goal_r2 = scenario.goal.radius * scenario.goal.radius;
-    let vmax_goal = scenario.goal.speed_threshold;
-    let uses_contacts = controller.uses_contacts();
-    let max_cycles = (scenario.time_limit / period).round() as u64;
-    // Reported times: cycles × the period read as a decimal (0.1, not 0.100000001490116).
-    let period_s = (period as f64 * 1e6).round() / 1e6;
-
-    let mut obs = vec![RobotObservation::default(); n];
-    let mut cmds = vec![Command::default(); n];
-    let mut contacts: Vec<Option<Contact>> = vec![None; n];
-    let mut touching_prev: Vec<Vec<ObstacleId>> = vec![Vec::new(); n];
-    let mut touch_buf: Vec<Touch> = Vec::new();
-    let mut prev: Vec<Vector> = poses.iter().map(|p| p.0).collect();
-    let mut path = vec![0.0f64; n];
-    let mut min_dist = f64::INFINITY;
-    let mut true_contacts = 0usize;
-    let mut wall_contacts = 0usize;
-    let mut trajectory = opts.record_trajectory.then(Vec::new);
-    let mut invalid: Option<String> = None;
-    let mut time_to_goal = None;
-    let mut step_index: u64 = 0;
-    let mut cycle: u64 = 0;
-
-    loop {
-        // Measure: true poses, then the profile's noise and quantisation.
-        let mut all_in = true;
-        let mut max_speed: Real = 0.0;
-        for i in 0..n {
-            let (p, h) = world.pose(i);
-            if !world.inside_field(i, ROBOT_RADIUS) {
-                invalid = Some(format!(
-                    "robot {i} at ({}, {}) is {} at t = {:.1} s",
-                    p.x,
-                    p.y,
-                    if p.x.is_finite() && p.y.is_finite() { "outside the walls" } else { "not finite" },
-                    cycle as f64 * period_s
-                ));
-                break;
-            }
-            if cycle > 0 {
-                let d = (p - prev[i]).norm();
-                path[i] += d as f64;
-                max_speed = max_speed.max(d / period);
-            }
-            all_in &= (p - goal).norm_squared() <= goal_r2;
-            prev[i] = p;
-            let mut m = p;
-            if opts.profile.position_noise > 0.0 {
-                m.x += opts.profile.position_noise * gaussian(&mut noise_rng);
-                m.y += opts.profile.position_noise * gaussian(&mut noise_rng);
-            }
-            obs[i] = RobotObservation::new(
-                Vector::new(opts.profile.quantise_position(m.x), opts.profile.quantise_position(m.y)),
-                opts.profile.quantise_heading(h),
-            );
-        }
-        if invalid.is_some() {
-            break;
-        }
-        for i in 0..n {
-            for j in i + 1..n {
-                min_dist = min_dist.min((prev[i] - prev[j]).norm() as f64);
-            }
-        }
-        if let Some(t) = trajectory.as_mut() {
-            t.push(prev.iter().map(|p| na_to_array(*p)).collect());
-        }
-        if cycle > 0 && all_in && max_speed <= vmax_goal {
-            time_to_goal = Some(cycle as f64 * period_s);
-            break;
-        }
-        if cycle >= max_cycles {
-            break;
-        }
-
-        // Control.
-        let mut o = Observation::new(&obs, Targets::Single(goal));
-        if uses_contacts {
-            o = o.with_contacts(&contacts);
-        }
-        if let Err(e) = controller.step(&o, &mut cmds) {
-            invalid = Some(format!("controller error at t = {:.1} s: {e}", cycle as f64 * period_s));
-            break;
-        }
-        for (m, c) in motors.iter_mut().zip(&cmds) {
-            m.send(step_index, c.wheels);
-        }
-        contacts.iter_mut().for_each(|c| *c = None);
-
-        // Physics substeps with the drive model enforced in each.
-        for _ in 0..per_cycle {
-            for (i, m) in motors.iter_mut().enumerate() {
-                let w = m.update(step_index);
-                let (v, omega) = m.unicycle(w);
-                world.drive(i, v, omega);
-            }
-            world.step();
-            step_index += 1;
-            for i in 0..n {
-                touch_buf.clear();
-                world.touches(i, &mut touch_buf);
-                let prev_t = &mut touching_prev[i];
-                for t in &touch_buf {
-                    if !prev_t.contains(&t.obstacle) {
-                        true_contacts += 1;
-                        if matches!(t.obstacle, ObstacleId::Wall(_)) {
-                            wall_contacts += 1;
-                        }
-                    }
-                }
-                prev_t.clear();
-                prev_t.extend(touch_buf.iter().map(|t| t.obstacle));
-                if let Some(t) = touch_buf.first() {
-                    contacts[i] = Some(Contact { point: t.point, normal: t.normal });
-                }
-            }
-        }
-        cycle += 1;
-    }
-
-    let points: Vec<[Real; 2]> = controller.collision_points().iter().map(|p| na_to_array(*p)).collect();
-    let final_positions: Vec<[Real; 2]> = (0..n).map(|i| na_to_array(world.pose(i).0)).collect();
-    let valid = invalid.is_none();
-    let mean_path = if n > 0 { path.iter().sum::<f64>() / n as f64 } else { 0.0 };
-    Ok(TrialRecord {
-        seed: opts.seed,
-        success: valid && time_to_goal.is_some(),
-        valid,
-        invalid_reason: invalid,
-        time_to_goal_s: if valid { time_to_goal } else { None },
-        sim_time_s: cycle as f64 * period_s,
-        path_length_m: path,
-        mean_path_length_m: mean_path,
-        collision_points_detected: points.len(),
-        collision_points: points,
-        true_contacts,
-        true_wall_contacts: wall_contacts,
-        min_inter_robot_distance_m: if min_dist.is_finite() { min_dist } else { 0.0 },
-        final_positions,
-        trajectory,
-    })
+    let mut trial = Trial::new(scenario, controller, opts)?;
+    trial.run_to_end();
+    Ok(trial.finish())
 }
 
 /// Distance helper for tests and metrics: `|a − b|` in m.
