@@ -165,9 +165,10 @@ mod run {
         /// Virtual cubes: standard deviation of the position noise, mm.
         #[arg(long, default_value_t = 0.0)]
         pub noise_mm: f32,
-        /// Nominal latency for sph-core's latency compensator, ms (0 = off). Default: on
-        /// virtual cubes the two one-way latencies plus one 16.7 ms substep of sampling
-        /// (77 ms at the defaults); on real cubes 150 ms (the toio SDK's figure).
+        /// Nominal latency for sph-core's latency compensator, ms (0 = off). Default: for
+        /// sph-obs, sph-obs-paper and sph, on virtual cubes the two one-way latencies plus one
+        /// 16.7 ms substep of sampling (77 ms at the defaults), on real cubes 150 ms (the toio
+        /// SDK's figure); off for rvo and bound (measured: they fail with it).
         #[arg(long)]
         pub compensate_ms: Option<f64>,
         /// Never command more than this wheel speed, m/s (default: 115 units ≈ 0.324 m/s).
@@ -243,7 +244,13 @@ mod run {
         }
         // Virtual: a position is on average one latency plus about a substep (16.7 ms) old when
         // the bridge reads it, and a command acts one latency later.
-        let default_ms = if a.virtual_cubes { 2.0 * a.latency_ms + 17.0 } else { 150.0 };
+        let default_ms = if !compensates_by_default(kind) {
+            0.0
+        } else if a.virtual_cubes {
+            2.0 * a.latency_ms + 17.0
+        } else {
+            150.0
+        };
         let c_ms = a.compensate_ms.unwrap_or(default_ms);
         let latency = if c_ms > 0.0 {
             LatencyParams {
@@ -256,6 +263,39 @@ mod run {
         };
         let spec = ControllerSpec::for_scenario(kind, &scenario, &a.scenario)?;
         Ok(Setup { label, scenario, spec, frame, options, config, latency })
+    }
+
+    /// Whether `toio run` wraps `kind` in the latency compensator unless `--compensate-ms`
+    /// says otherwise.
+    ///
+    /// Measured on virtual cubes (Table II link: 30 ms ± 20 ms each way, 5 % of notifications
+    /// lost; 20 trials, seeds 0..19; Dense pillar / Pocket maze; with compensation at 77 ms
+    /// against `--compensate-ms 0`):
+    ///
+    /// | controller | with | without |
+    /// |---|---|---|
+    /// | sph-obs | 20/20, 20/20 | 0/20, 0/20 |
+    /// | sph-obs-paper | 20/20, 0/20 | 0/20, 0/20 |
+    /// | sph | 0/20, 0/20 | 0/20, 0/20 |
+    /// | rvo | 1/20, 0/20 | 15/20, 0/20 |
+    /// | bound | 0/20, 0/20 | 20/20, 0/20 |
+    ///
+    /// Why they differ: the SPH controllers close a velocity loop through the PD term and the
+    /// pressure forces and steer the effective centre with a small offset, so a pose one
+    /// latency old makes them oscillate and fire the gap detector (points everywhere, the
+    /// swarm is driven off the goal); the prediction removes that. rvo and bound know nothing
+    /// of the pillars (rvo) or only the collision flag's onset (bound; robot–robot pushes give
+    /// no flag), and a cube driving steadily at a pillar, or at a neighbour held by one, stays
+    /// there: with compensation they drive steadily. Without it the latency makes them wobble,
+    /// and the wobble is what shakes them loose. Dense pillar, seeds 0..4, with / without:
+    /// bound 13–19 / 155–191 contact onsets a trial, 0.3–0.5 / 1.7–2.2 m path per cube; rvo
+    /// 13–20 / 264–468 onsets, 0.4–0.9 / 4.0–5.2 m. `sph` fails both ways and keeps the SPH
+    /// family's setting.
+    fn compensates_by_default(kind: ControllerKind) -> bool {
+        match kind {
+            ControllerKind::SphObs | ControllerKind::SphObsPaper | ControllerKind::Sph => true,
+            ControllerKind::Rvo | ControllerKind::Bound => false,
+        }
     }
 
     fn controller(s: &Setup, seed: u64) -> Result<Box<dyn sph_core::Controller>> {
@@ -543,6 +583,46 @@ mod tests {
         assert_eq!(row.records[1].seed, 1);
         assert!((row.records[0].sim_time_s - 3.0).abs() < 1e-9);
         assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// The compensation default per controller (`compensates_by_default`): on for sph-obs,
+    /// off for bound, and `--compensate-ms` overrides it; the results file says which.
+    #[test]
+    fn compensation_defaults_per_controller() {
+        let dir = std::env::temp_dir().join(format!("sph-toio-comp-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let json = dir.join("r.json");
+        let compensation = |controller: &str, extra: &[&str]| {
+            let mut argv = vec![
+                "toio",
+                "run",
+                "--scenario",
+                "real_dense_pillar",
+                "--controller",
+                controller,
+                "--virtual",
+                "--cubes",
+                "2",
+                "--time-limit",
+                "0.5",
+                "--json",
+                json.to_str().unwrap(),
+            ];
+            argv.extend_from_slice(extra);
+            let ToioCmd::Run(a) = Cli::try_parse_from(argv).unwrap().toio.cmd else { unreachable!() };
+            run::run(&a).unwrap();
+            let doc: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+            let c = &doc["config"]["latency_compensation"];
+            (c["enabled"].as_bool().unwrap(), c["latency"].as_f64().unwrap())
+        };
+        let (on, l) = compensation("sph-obs", &[]);
+        assert!(on && (l - 0.077).abs() < 1e-6, "{on} {l}");
+        assert!(!compensation("bound", &[]).0);
+        assert!(!compensation("rvo", &[]).0);
+        assert!(compensation("bound", &["--compensate-ms", "77"]).0);
+        assert!(!compensation("sph-obs", &["--compensate-ms", "0"]).0);
         std::fs::remove_dir_all(&dir).ok();
     }
 

@@ -186,3 +186,67 @@ fn a_cube_that_drops_out_is_stopped_and_the_rest_carry_on() {
         assert!(during >= 29, "cube {i} got {during} motor commands in the 3 s cube 2 was down");
     }
 }
+
+/// One Table II trial of `kind` with the scenario's own controller parameters (its
+/// `[controllers.<name>]` overrides, as `sph-swarm toio run` builds them) on the Table II
+/// link (30 ms ± 20 ms, 5 % lost), compensated at 77 ms; `set_b` replaces the detector's
+/// threshold and ζ by set B's (2.0, 0.3).
+fn table_ii_trial(field_name: &str, seed: u64, set_b: bool, time_limit: Option<f32>) -> bridge::BridgeReport {
+    use sph_sim::ControllerFactory as _;
+    let mut scenario = Scenario::builtin(field_name).expect("scenario");
+    if let Some(t) = time_limit {
+        scenario.time_limit = t;
+    }
+    let mut spec =
+        sph_sim::ControllerSpec::for_scenario(ControllerKind::SphObs, &scenario, field_name).expect("spec");
+    if set_b {
+        let ControllerParams::Sph(p) = &mut spec.params else { panic!("not an SPH controller") };
+        p.detector.threshold = 2.0;
+        p.detector.zeta = 0.3;
+    }
+    let c = spec.build(scenario.robots.count, seed).expect("controller");
+    let params = LatencyParams { latency: 0.077, motor_tau: 0.04, enabled: true };
+    let mut c = compensate(c, params).expect("compensator");
+    let (mut field, mut cubes) =
+        VirtualField::placed(&scenario, FRAME, seed, &VirtualOptions::toio_ble(seed)).expect("field");
+    let cfg = virtual_cube::bridge_config(&scenario, FRAME);
+    run_blocking(c.as_mut(), &mut cubes, &mut field, &cfg)
+}
+
+/// Issue #5 (Table II through virtual cubes): with the real fields' detector settings
+/// (ζ = 0.4, I_thr = 3 in `scenarios/real_dense_pillar.toml`) sph-obs reaches the goal on
+/// seed 0, where set B's detector (ζ = 0.3, I_thr = 2) fails; over the same time set B
+/// records several times the points (false detections under the link's latency and jitter).
+#[test]
+fn table_ii_dense_pillar_needs_the_real_field_detector() {
+    let scenario = Scenario::builtin("real_dense_pillar").expect("scenario");
+    let ControllerParams::Sph(p) =
+        sph_sim::ControllerSpec::for_scenario(ControllerKind::SphObs, &scenario, "real_dense_pillar")
+            .expect("spec")
+            .params
+    else {
+        panic!("not an SPH controller")
+    };
+    assert_eq!((p.detector.zeta, p.detector.threshold), (0.4, 3.0), "the scenario's override");
+
+    let tuned = table_ii_trial("real_dense_pillar", 0, false, None);
+    assert_eq!(tuned.outcome, Outcome::Success, "{} points", tuned.collision_points.len());
+    let t = tuned.time_to_goal.expect("time");
+    assert!(t < Duration::from_secs(60), "{t:?}");
+    let set_b = table_ii_trial("real_dense_pillar", 0, true, Some(t.as_secs_f32()));
+    assert_ne!(set_b.outcome, Outcome::Success);
+    assert!(
+        set_b.collision_points.len() > 2 * tuned.collision_points.len(),
+        "set B {} points, tuned {} in {t:?}",
+        set_b.collision_points.len(),
+        tuned.collision_points.len()
+    );
+}
+
+/// Issue #5: the Pocket maze through virtual cubes with the real field's detector settings.
+#[test]
+fn table_ii_pocket_maze_reaches_the_goal() {
+    let r = table_ii_trial("real_pocket_maze", 0, false, None);
+    assert_eq!(r.outcome, Outcome::Success, "{} points", r.collision_points.len());
+    assert!(r.all_stopped());
+}
