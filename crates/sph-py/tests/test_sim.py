@@ -108,10 +108,19 @@ def test_simulation_reaches_the_goal_and_infers_obstacles() -> None:
     assert sim.step() is True and sim.time == t
 
 
-def test_simulation_matches_run_trials_record() -> None:
-    trials = sph_swarm.run_trials("dense_pillar", "sph-obs", trials=3, seed=10)
+@pytest.mark.parametrize(
+    ("scenario", "controller", "profile"),
+    [
+        ("dense_pillar", "sph-obs", "ideal"),
+        # toio: latency, noise, quantisation and the latency compensator, the same in both.
+        ("dense_pillar", "sph-obs", "toio"),
+        ("barricade", "bound", "toio"),
+    ],
+)
+def test_simulation_matches_run_trials_record(scenario: str, controller: str, profile: str) -> None:
+    trials = sph_swarm.run_trials(scenario, controller, trials=2, seed=10, profile=profile)
     for k, rec in enumerate(trials.records):
-        sim = sph_swarm.Simulation("dense_pillar", "sph-obs", seed=10 + k)
+        sim = sph_swarm.Simulation(scenario, controller, seed=10 + k, profile=profile)
         mine = sim.run().to_dict()
         assert mine.pop("trajectory") is not None
         assert mine == rec.to_dict()

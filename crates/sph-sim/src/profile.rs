@@ -16,6 +16,13 @@
 //! nominal values only (never from `latency` / `motor_tau`, the simulator's truth), so every
 //! controller is treated alike. A scenario's `[robots]` table may override `compensate` and
 //! `nominal_latency` ([`crate::scenario::Robots`]).
+//!
+//! Why alike here, when `sph-swarm toio run` leaves rvo and bound uncompensated on its 77 ms
+//! virtual link: at the toio profile's 150 ms every controller needs the compensator.
+//! Measured (`sph-swarm table --profile toio`, 50 trials, Entry / Dense pillar / Real dense
+//! pillar), with against `--no-compensation`: bound 50/50, 50/50, 50/50 against 0/50, 0/50,
+//! 0/50; rvo 0/50, 13/50, 11/50 against 0/50 everywhere; the SPH controllers 0/50 everywhere
+//! without it.
 
 use std::fmt;
 use std::str::FromStr;
