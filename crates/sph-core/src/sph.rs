@@ -485,6 +485,25 @@ const HIT_STAGNATION: u8 = 2;
 /// Below this many collision points the obstacle term scans them all; above, a grid is used.
 const POINT_GRID_THRESHOLD: usize = 48;
 
+/// The factor c of one collision point's term `c (q_i − c_k)` in eq. 13 at squared distance
+/// `r2`, or `None` for a point outside the support, on the robot, or beyond the goal horizon
+/// (`far2` = reach², faded over the last δ: `inv_delta` = 1/δ, 0 without a horizon).
+#[inline(always)]
+fn point_factor(k: &Kernel, r2: Real, rmin2: Real, far2: Real, reach: Real, inv_delta: Real) -> Option<Real> {
+    // Most candidates are outside the support or the horizon: a cheap test first.
+    if !(r2 >= 1e-12 && r2 <= k.cutoff2 && r2 < far2) {
+        return None;
+    }
+    let mut w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
+    if inv_delta > 0.0 {
+        let fade = (reach - sqrt(r2)) * inv_delta;
+        if fade < 1.0 {
+            w *= fade;
+        }
+    }
+    Some(w / if r2 > rmin2 { r2 } else { rmin2 })
+}
+
 impl SphController {
     /// A controller for `n` robots. Its name is `sph-obs` with the detector on and `sph`
     /// with it off.
@@ -790,21 +809,10 @@ impl SphController {
             }
             for (&cx, &cy) in ox[lo..hi].iter().zip(&oy[lo..hi]) {
                 let (dx, dy) = (q.x - cx, q.y - cy);
-                let r2 = dx * dx + dy * dy;
-                // Most candidates are outside the support or the horizon: a cheap test first.
-                if !(r2 >= 1e-12 && r2 <= k.cutoff2 && r2 < far2) {
-                    continue;
+                if let Some(c) = point_factor(&k, dx * dx + dy * dy, rmin2, far2, reach, inv_delta) {
+                    fx += dx * c;
+                    fy += dy * c;
                 }
-                let mut w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
-                if inv_delta > 0.0 {
-                    let fade = (reach - sqrt(r2)) * inv_delta;
-                    if fade < 1.0 {
-                        w *= fade;
-                    }
-                }
-                let c = w / if r2 > rmin2 { r2 } else { rmin2 };
-                fx += dx * c;
-                fy += dy * c;
             }
         }
         self.obstacle_gain(fx, fy)
@@ -854,9 +862,7 @@ impl SphController {
             for (lo, hi) in self.grid.candidate_ranges(&Vector::new(cx, cy)) {
                 for b in lo as usize..hi as usize {
                     let (dx, dy) = (s.px[b] - cx, s.py[b] - cy);
-                    let r2 = dx * dx + dy * dy;
-                    // As in `obstacle_force`: points beyond d_goal + δ are skipped, points in
-                    // the band are faded.
+                    // As in `obstacle_force`: the goal horizon of this robot.
                     let (far2, reach) = match horizon {
                         Some(delta) => {
                             let reach = s.d_goal[b] + delta;
@@ -864,19 +870,10 @@ impl SphController {
                         }
                         None => (Real::INFINITY, 0.0),
                     };
-                    if !(r2 >= 1e-12 && r2 <= k.cutoff2 && r2 < far2) {
-                        continue;
+                    if let Some(c) = point_factor(&k, dx * dx + dy * dy, rmin2, far2, reach, inv_delta) {
+                        s.fo[b][0] += dx * c;
+                        s.fo[b][1] += dy * c;
                     }
-                    let mut w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
-                    if inv_delta > 0.0 {
-                        let fade = (reach - sqrt(r2)) * inv_delta;
-                        if fade < 1.0 {
-                            w *= fade;
-                        }
-                    }
-                    let c = w / if r2 > rmin2 { r2 } else { rmin2 };
-                    s.fo[b][0] += dx * c;
-                    s.fo[b][1] += dy * c;
                 }
             }
         }
