@@ -73,11 +73,11 @@ pub struct DetectorParams {
     /// Detection on or off (off = the plain SPH controller of Pac et al.).
     pub enabled: bool,
     /// Threshold I_thr of the integral, dimensionless (cycles × normalised gap). Typical
-    /// 1–5; default 2.0 (paper.md §1.4 [S]: a stalled robot is detected after
+    /// 1–5; default 2.0 (paper.md §1.4 \[S\]: a stalled robot is detected after
     /// ⌈I_thr/(1 − ζ)⌉ = 3 cycles).
     pub threshold: Real,
     /// Tolerance ζ subtracted each cycle, dimensionless (fraction of V_max). Must exceed the
-    /// normal tracking error. Typical 0.1–0.5; default 0.3 (paper.md §1.4 [S]).
+    /// normal tracking error. Typical 0.1–0.5; default 0.3 (paper.md §1.4 \[S\]).
     pub zeta: Real,
     /// Clamp the integral at zero (required for detection after free running; paper.md §6
     /// item 4).

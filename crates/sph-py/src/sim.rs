@@ -480,13 +480,13 @@ impl PyTrials {
 /// the results do not depend on the thread count.
 ///
 /// scenario: a Scenario or a name/path for load_scenario. controller: a name (built with the
-/// scenario's [controllers.<name>] overrides, like the command line) or a Controller (its kind
+/// scenario's `[controllers.<name>]` overrides, like the command line) or a Controller (its kind
 /// and parameters, without scenario overrides). profile: "ideal" or "toio".
 /// record_trajectory keeps every robot's path in the records (for plotting). threads: worker
 /// threads (default: all cores). The GIL is released while the trials run.
 ///
 /// The result is the command line's: `run_trials(s, c, trials=t, seed=k, profile=p).to_dict()`
-/// equals rows[0] of `sph-swarm run --scenario s --controller c --trials t --seed k --profile p
+/// equals `rows[0]` of `sph-swarm run --scenario s --controller c --trials t --seed k --profile p
 /// --json FILE`.
 #[pyfunction]
 #[pyo3(signature = (scenario, controller, *, trials = conv::TrialCount(50), seed = conv::Seed(0), profile = "ideal", record_trajectory = false, threads = None))]
