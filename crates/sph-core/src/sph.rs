@@ -879,6 +879,180 @@ impl SphController {
         }
     }
 
+    /// Effective centres, observed velocities and detector integrals (eq. 11–12), per robot.
+    fn observe(&mut self, obs: &Observation<'_>) {
+        let n = self.n;
+        let p = self.params;
+        let dt = p.period;
+        for i in 0..n {
+            let r = obs.robots[i];
+            let (sn, cs) = crate::math::sin_cos(r.heading);
+            self.sc[i] = (sn, cs);
+            self.q[i] = r.position + Vector::new(cs, sn) * p.drive.offset;
+            if obs.is_active(i) {
+                let first = self.det[i].prev_q.is_none();
+                let (v, hit) = detector::update(&p.detector, &mut self.det[i], self.q[i], dt, p.v_max);
+                self.v_obs[i] = v;
+                self.hits[i] = if hit { HIT_COLLISION } else { 0 };
+                if let Some(st) = &p.detector.stagnation
+                    && p.detector.enabled
+                    && !first
+                {
+                    let d_goal = sqrt((obs.targets.get(i) - self.q[i]).norm_squared());
+                    if detector::update_stagnation(st, &mut self.det[i], v, d_goal) {
+                        self.hits[i] |= HIT_STAGNATION;
+                    }
+                }
+            } else {
+                self.det[i] = DetectorState::default();
+                self.vel[i] = Vector::zeros();
+                self.v_obs[i] = Vector::zeros();
+                self.hits[i] = 0;
+            }
+        }
+    }
+
+    /// Sort the active robots into cell order and fill the slot arrays; returns their count.
+    fn sort_into_slots(&mut self, obs: &Observation<'_>) -> usize {
+        let n = self.n;
+        let p = self.params;
+        let count = match p.search {
+            NeighborSearch::Grid => {
+                self.grid.build(&self.q, self.kernel.cutoff, |i| obs.is_active(i));
+                self.grid.len()
+            }
+            // One candidate range holding every active robot in index order.
+            NeighborSearch::AllPairs => (0..n).filter(|&i| obs.is_active(i)).count(),
+        };
+        {
+            let s = &mut self.s;
+            for v in [&mut s.px, &mut s.py, &mut s.pressure] {
+                v.clear();
+                v.resize(count, 0.0);
+            }
+            s.rec.clear();
+            s.rec.resize(count, [0.0; 8]);
+            s.slot_of.iter_mut().for_each(|x| *x = u32::MAX);
+            let mut a = 0;
+            let mut place = |i: usize| {
+                s.slot_of[i] = a as u32;
+                let (q, v) = (self.q[i], self.vel[i]);
+                s.px[a] = q.x;
+                s.py[a] = q.y;
+                let r = &mut s.rec[a];
+                (r[X], r[Y], r[VX], r[VY]) = (q.x, q.y, v.x, v.y);
+                a += 1;
+            };
+            match p.search {
+                NeighborSearch::Grid => self.grid.order().iter().for_each(|&i| place(i as usize)),
+                NeighborSearch::AllPairs => (0..n).filter(|&i| obs.is_active(i)).for_each(&mut place),
+            }
+        }
+
+        count
+    }
+
+    /// Record this step's detections in robot order (deterministic), after the optional jam
+    /// guard.
+    fn record_detections(&mut self) {
+        let p = self.params;
+        for i in 0..self.n {
+            if self.hits[i] == 0 {
+                continue;
+            }
+            if self.hits[i] & HIT_COLLISION == 0 {
+                // Stagnation only: a virtual point where the robot hovers (no jam guard: the
+                // robot is still, it pushes against nothing).
+                self.detections += 1;
+                self.memory.insert(self.q[i]);
+                continue;
+            }
+            let cmd = self.det[i].prev_cmd;
+            if let Some(g) = p.detector.jam_guard
+                && self.jammed(self.s.slot_of[i] as usize, cmd, g)
+            {
+                continue;
+            }
+            self.detections += 1;
+            self.memory.insert(detector::place(&p.detector, self.q[i], cmd));
+        }
+    }
+
+    /// Rebuild the obstacle term's scan arrays (and point grid) when the memory changed.
+    fn refresh_points(&mut self) {
+        if self.points_rev != Some(self.memory.revision()) {
+            let pts = self.memory.points();
+            let s = &mut self.s;
+            s.ox.clear();
+            s.oy.clear();
+            self.point_grid_on = pts.len() > POINT_GRID_THRESHOLD;
+            if self.point_grid_on {
+                self.point_grid.build(pts, self.kernel_obs.cutoff, |_| true);
+                for &k in self.point_grid.order() {
+                    s.ox.push(pts[k as usize].x);
+                    s.oy.push(pts[k as usize].y);
+                }
+            } else {
+                s.ox.extend(pts.iter().map(|p| p.x));
+                s.oy.extend(pts.iter().map(|p| p.y));
+            }
+            self.points_rev = Some(self.memory.revision());
+        }
+    }
+
+    /// Sum the terms, integrate (eq. 9, 14) and convert (eq. 15), in the caller's robot order.
+    fn integrate(&mut self, obs: &Observation<'_>, out: &mut [Command], point_side: bool) {
+        let p = self.params;
+        let dt = p.period;
+        for (i, out_i) in out.iter_mut().enumerate() {
+            let (sn, cs) = self.sc[i];
+            let slot = self.s.slot_of[i];
+            if slot == u32::MAX {
+                *out_i = p.drive.command_sin_cos(sn, cs, Vector::zeros());
+                self.terms[i] = ForceTerms::default();
+                continue;
+            }
+            let a = slot as usize;
+            let q = self.q[i];
+            let damped = match p.options.damping {
+                Damping::State => self.vel[i],
+                Damping::Observed => self.v_obs[i],
+                Damping::PaperLiteral => -self.vel[i],
+            };
+            let terms = ForceTerms {
+                density: self.s.rho[a],
+                pressure: self.s.pressure[a],
+                sph: Vector::new(self.s.f[a][0], self.s.f[a][1]),
+                repulsion: Vector::new(self.s.f[a][2], self.s.f[a][3]) * p.k_rep,
+                position: (obs.targets.get(i) - q) * p.k_p - damped * p.k_d,
+                obstacle: if point_side {
+                    let [fx, fy] = self.s.fo[a];
+                    if self.s.ox.is_empty() { Vector::zeros() } else { self.obstacle_gain(fx, fy) }
+                } else if p.detector.enabled {
+                    self.obstacle_force(q, sqrt((obs.targets.get(i) - q).norm_squared()))
+                } else {
+                    Vector::zeros()
+                },
+            };
+            let mut v = self.vel[i] + terms.total() * dt;
+            if p.options.saturate {
+                v = clamp_norm(v, p.v_max);
+            }
+            if !crate::math::is_finite(&v) {
+                // Only reachable with overflowing input (|q| ~ 1e38): stop rather than emit NaN.
+                v = Vector::zeros();
+            }
+            self.vel[i] = v;
+            self.terms[i] = terms;
+            let cmd = p.drive.command_sin_cos(sn, cs, v);
+            self.det[i].prev_cmd = match p.detector.command {
+                DetectorCommand::Saturated => v,
+                DetectorCommand::Achieved => cmd.velocity,
+            };
+            *out_i = cmd;
+        }
+    }
+
     /// Whether another robot blocks robot in slot `a` in its commanded direction.
     fn jammed(&self, a: usize, cmd: Vector, dist: Real) -> bool {
         let n = sqrt(cmd.norm_squared());
@@ -957,179 +1131,20 @@ impl Controller for SphController {
     }
 
     fn step(&mut self, obs: &Observation<'_>, out: &mut [Command]) -> Result<(), CoreError> {
-        let n = self.n;
-        obs.validate(n)?;
-        check_out(out, n)?;
-        let p = self.params;
-        let dt = p.period;
-
-        // Effective centres, observed velocities and detector integrals (eq. 11–12).
-        for i in 0..n {
-            let r = obs.robots[i];
-            let (sn, cs) = crate::math::sin_cos(r.heading);
-            self.sc[i] = (sn, cs);
-            self.q[i] = r.position + Vector::new(cs, sn) * p.drive.offset;
-            if obs.is_active(i) {
-                let first = self.det[i].prev_q.is_none();
-                let (v, hit) = detector::update(&p.detector, &mut self.det[i], self.q[i], dt, p.v_max);
-                self.v_obs[i] = v;
-                self.hits[i] = if hit { HIT_COLLISION } else { 0 };
-                if let Some(st) = &p.detector.stagnation
-                    && p.detector.enabled
-                    && !first
-                {
-                    let d_goal = sqrt((obs.targets.get(i) - self.q[i]).norm_squared());
-                    if detector::update_stagnation(st, &mut self.det[i], v, d_goal) {
-                        self.hits[i] |= HIT_STAGNATION;
-                    }
-                }
-            } else {
-                self.det[i] = DetectorState::default();
-                self.vel[i] = Vector::zeros();
-                self.v_obs[i] = Vector::zeros();
-                self.hits[i] = 0;
-            }
-        }
-
-        // Sort the active robots into cell order.
-        let radius = self.kernel.cutoff;
-        let order_len;
-        {
-            let active = |i: usize| obs.is_active(i);
-            match p.search {
-                NeighborSearch::Grid => {
-                    self.grid.build(&self.q, radius, active);
-                    order_len = self.grid.len();
-                }
-                NeighborSearch::AllPairs => {
-                    // One candidate range holding every active robot in index order.
-                    order_len = (0..n).filter(|&i| active(i)).count();
-                }
-            }
-        }
-        let count = order_len;
-        {
-            let s = &mut self.s;
-            for v in [&mut s.px, &mut s.py, &mut s.pressure] {
-                v.clear();
-                v.resize(count, 0.0);
-            }
-            s.rec.clear();
-            s.rec.resize(count, [0.0; 8]);
-            s.slot_of.iter_mut().for_each(|x| *x = u32::MAX);
-            let mut a = 0;
-            let mut place = |i: usize| {
-                s.slot_of[i] = a as u32;
-                let (q, v) = (self.q[i], self.vel[i]);
-                s.px[a] = q.x;
-                s.py[a] = q.y;
-                let r = &mut s.rec[a];
-                (r[X], r[Y], r[VX], r[VY]) = (q.x, q.y, v.x, v.y);
-                a += 1;
-            };
-            match p.search {
-                NeighborSearch::Grid => self.grid.order().iter().for_each(|&i| place(i as usize)),
-                NeighborSearch::AllPairs => (0..n).filter(|&i| obs.is_active(i)).for_each(&mut place),
-            }
-        }
-
+        obs.validate(self.n)?;
+        check_out(out, self.n)?;
+        self.observe(obs);
+        let count = self.sort_into_slots(obs);
         self.pass_density(count);
-
-        // Record detections in robot order (deterministic), after the optional jam guard.
-        for i in 0..n {
-            if self.hits[i] == 0 {
-                continue;
-            }
-            if self.hits[i] & HIT_COLLISION == 0 {
-                // Stagnation only: a virtual point where the robot hovers (no jam guard: the
-                // robot is still, it pushes against nothing).
-                self.detections += 1;
-                self.memory.insert(self.q[i]);
-                continue;
-            }
-            let cmd = self.det[i].prev_cmd;
-            if let Some(g) = p.detector.jam_guard
-                && self.jammed(self.s.slot_of[i] as usize, cmd, g)
-            {
-                continue;
-            }
-            self.detections += 1;
-            self.memory.insert(detector::place(&p.detector, self.q[i], cmd));
-        }
-        if self.points_rev != Some(self.memory.revision()) {
-            let pts = self.memory.points();
-            let s = &mut self.s;
-            s.ox.clear();
-            s.oy.clear();
-            self.point_grid_on = pts.len() > POINT_GRID_THRESHOLD;
-            if self.point_grid_on {
-                self.point_grid.build(pts, self.kernel_obs.cutoff, |_| true);
-                for &k in self.point_grid.order() {
-                    s.ox.push(pts[k as usize].x);
-                    s.oy.push(pts[k as usize].y);
-                }
-            } else {
-                s.ox.extend(pts.iter().map(|p| p.x));
-                s.oy.extend(pts.iter().map(|p| p.y));
-            }
-            self.points_rev = Some(self.memory.revision());
-        }
-
+        self.record_detections();
+        self.refresh_points();
         self.pass_stress(count);
         self.pass_force(count);
         let point_side = self.point_side();
         if point_side {
             self.obstacle_pass(obs, count);
         }
-
-        // Sum the terms, integrate (eq. 9, 14) and convert (eq. 15).
-        for (i, out_i) in out.iter_mut().enumerate() {
-            let (sn, cs) = self.sc[i];
-            let slot = self.s.slot_of[i];
-            if slot == u32::MAX {
-                *out_i = p.drive.command_sin_cos(sn, cs, Vector::zeros());
-                self.terms[i] = ForceTerms::default();
-                continue;
-            }
-            let a = slot as usize;
-            let q = self.q[i];
-            let damped = match p.options.damping {
-                Damping::State => self.vel[i],
-                Damping::Observed => self.v_obs[i],
-                Damping::PaperLiteral => -self.vel[i],
-            };
-            let terms = ForceTerms {
-                density: self.s.rho[a],
-                pressure: self.s.pressure[a],
-                sph: Vector::new(self.s.f[a][0], self.s.f[a][1]),
-                repulsion: Vector::new(self.s.f[a][2], self.s.f[a][3]) * p.k_rep,
-                position: (obs.targets.get(i) - q) * p.k_p - damped * p.k_d,
-                obstacle: if point_side {
-                    let [fx, fy] = self.s.fo[a];
-                    if self.s.ox.is_empty() { Vector::zeros() } else { self.obstacle_gain(fx, fy) }
-                } else if p.detector.enabled {
-                    self.obstacle_force(q, sqrt((obs.targets.get(i) - q).norm_squared()))
-                } else {
-                    Vector::zeros()
-                },
-            };
-            let mut v = self.vel[i] + terms.total() * dt;
-            if p.options.saturate {
-                v = clamp_norm(v, p.v_max);
-            }
-            if !crate::math::is_finite(&v) {
-                // Only reachable with overflowing input (|q| ~ 1e38): stop rather than emit NaN.
-                v = Vector::zeros();
-            }
-            self.vel[i] = v;
-            self.terms[i] = terms;
-            let cmd = p.drive.command_sin_cos(sn, cs, v);
-            self.det[i].prev_cmd = match p.detector.command {
-                DetectorCommand::Saturated => v,
-                DetectorCommand::Achieved => cmd.velocity,
-            };
-            *out_i = cmd;
-        }
+        self.integrate(obs, out, point_side);
         Ok(())
     }
 }
