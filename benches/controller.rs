@@ -40,9 +40,12 @@ fn swarm(n: usize, spacing: Real, seed: u64) -> Swarm {
 }
 
 fn sph_controller(n: usize, search: NeighborSearch, s: &Swarm) -> SphController {
-    // Robots held away from their own targets by the swarm's cohesion stand still, so the
-    // stagnation extension keeps recording points over the thousands of benchmark steps;
-    // the cap keeps the point count at N/10, the steady state being measured.
+    // The scattered points lie 5 cm from some robots' targets, so those robots are held off
+    // their targets (f_obs against f_pos) and the stagnation extension keeps filling the
+    // minimum with points, which push their neighbours off in turn: over the thousands of
+    // benchmark steps the memory would grow without bound (N = 100: 657 points after 1,000
+    // steps; none are added with stagnation off). The cap keeps the count at N/10, the steady
+    // state being measured.
     let mut params = SphParams { search, ..SphParams::default() };
     params.memory.max_points = Some((n / 10).max(8));
     let mut c = SphController::new(params, n).expect("default parameters are valid");

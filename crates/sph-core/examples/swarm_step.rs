@@ -28,7 +28,8 @@ fn main() {
         .collect();
     let targets: Vec<Vector> = robots.iter().map(|r| r.position).collect();
     // As in the benchmark: N/20 collision points over the swarm, the memory capped at N/10
-    // (robots held off their own targets would otherwise keep adding stagnation points).
+    // (robots held off their targets by the points would otherwise keep adding stagnation
+    // points; see benches/controller.rs).
     let mut capped = params;
     capped.memory.max_points = Some((n / 10).max(8));
     let mut ctrl = SphController::new(capped, n).expect("default parameters are valid");

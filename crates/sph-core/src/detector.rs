@@ -142,11 +142,24 @@ pub struct StagnationParams {
     /// No stagnation is recorded within this distance of the robot's target, m. Typical: the
     /// goal tolerance plus a robot radius; default 0.2.
     pub free_radius: Real,
+    /// Record only where the obstacle term acts: a stagnation point is kept only if the robot's
+    /// f_obs of the previous cycle was non-zero (a collision point within its support and goal
+    /// horizon). Default true.
+    ///
+    /// Why: a still robot with no obstacle term on it is held by its neighbours alone (a crowd
+    /// in free space, robots with their own targets blocking each other as in pattern
+    /// formation). That minimum is not an obstacle's, and a virtual point there is a phantom
+    /// obstacle; without the gate such robots add a point every `cycles` for as long as they
+    /// are held. Minima the obstacle term creates (the swarm in the Pocket maze's mouth, in
+    /// front of a line of points) are unaffected. Measured: Table I (ideal, 50 trials) and the
+    /// `toio` profile give the same successes and times with and without the gate on all six
+    /// built-in fields and the doorway variant (the gate never bites there).
+    pub near_points_only: bool,
 }
 
 impl Default for StagnationParams {
     fn default() -> Self {
-        StagnationParams { speed: 0.06, cycles: 10.0, free_radius: 0.2 }
+        StagnationParams { speed: 0.06, cycles: 10.0, free_radius: 0.2, near_points_only: true }
     }
 }
 

@@ -899,7 +899,9 @@ impl SphController {
                     && !first
                 {
                     let d_goal = sqrt((obs.targets.get(i) - self.q[i]).norm_squared());
-                    if detector::update_stagnation(st, &mut self.det[i], v, d_goal) {
+                    if detector::update_stagnation(st, &mut self.det[i], v, d_goal)
+                        && (!st.near_points_only || self.terms[i].obstacle != Vector::zeros())
+                    {
                         self.hits[i] |= HIT_STAGNATION;
                     }
                 }

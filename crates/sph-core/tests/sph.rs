@@ -622,6 +622,8 @@ fn paper_and_default_differ_exactly_by_the_extensions() {
 /// reach here) is recorded by the stagnation detector after exactly `cycles` still cycles.
 #[test]
 fn stagnation_records_a_point_where_a_still_robot_hovers() {
+    // A robot held still 0.6 m from its target, with a collision point 0.1 m ahead of it (so
+    // the obstacle term acts on it).
     for cycles in [3.0, 10.0, 25.0] {
         let params = SphParams {
             detector: DetectorParams {
@@ -632,22 +634,50 @@ fn stagnation_records_a_point_where_a_still_robot_hovers() {
             ..Default::default()
         };
         let mut c = SphController::new(params, 1).unwrap();
+        let wall = Vector::new(0.32, 0.2);
+        c.add_collision_point(wall).unwrap();
         let robots = [RobotObservation::new(Vector::new(0.2, 0.2), 0.3)];
         let obs = Observation::new(&robots, Targets::Single(Vector::new(0.8, 0.2)));
-        let mut out = [Command::default()];
-        // Cycle 0 has no observed velocity yet and does not count.
-        c.step(&obs, &mut out).unwrap();
-        let mut hit = None;
-        for k in 1..=40u32 {
-            c.step(&obs, &mut out).unwrap();
-            if c.detections() > 0 {
-                hit = Some(k);
-                break;
-            }
-        }
+        let hit = cycles_to_first_detection(&mut c, &obs, 40);
         assert_eq!(hit, Some(cycles as u32), "cycles = {cycles}");
         let q = c.effective_centres()[0];
-        assert_eq!(c.collision_points(), &[q]);
+        assert_eq!(c.collision_points(), &[wall, q]);
+    }
+}
+
+/// Steps `c` on `obs` (cycle 0 has no observed velocity and does not count); the cycle of the
+/// first detection within `max` cycles.
+fn cycles_to_first_detection(c: &mut SphController, obs: &Observation<'_>, max: u32) -> Option<u32> {
+    let mut out = [Command::default()];
+    c.step(obs, &mut out).unwrap();
+    (1..=max).find(|_| {
+        c.step(obs, &mut out).unwrap();
+        c.detections() > 0
+    })
+}
+
+#[test]
+fn stagnation_records_nothing_where_no_obstacle_term_acts() {
+    // The same still robot in free space (held by, say, its neighbours): no phantom obstacle
+    // with `near_points_only` (the default); a point after `cycles` without it.
+    for (near_points_only, want) in [(true, None), (false, Some(10))] {
+        let params = SphParams {
+            detector: DetectorParams {
+                threshold: 1.0e9,
+                stagnation: Some(StagnationParams { near_points_only, ..Default::default() }),
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut c = SphController::new(params, 1).unwrap();
+        let robots = [RobotObservation::new(Vector::new(0.2, 0.2), 0.3)];
+        let obs = Observation::new(&robots, Targets::Single(Vector::new(0.8, 0.2)));
+        assert_eq!(
+            cycles_to_first_detection(&mut c, &obs, 100),
+            want,
+            "near_points_only = {near_points_only}"
+        );
+        assert_eq!(c.collision_points().len(), usize::from(want.is_some()));
     }
 }
 
