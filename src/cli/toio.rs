@@ -106,6 +106,104 @@ pub fn run(args: ToioArgs) -> Result<()> {
     }
 }
 
+/// Applying the link rule ([`sph_toio::link_rule`], where it is derived and measured) to a
+/// controller: the SPH detector's ζ and I_thr from the link, except where the scenario sets
+/// them.
+pub(crate) mod link_rule {
+    use sph_core::registry::ControllerParams;
+    use sph_sim::{ControllerSpec, Scenario};
+    pub use sph_toio::link_rule::*;
+
+    /// Where the detector's values came from.
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    pub struct DetectorSource {
+        /// ζ in use.
+        pub zeta: f32,
+        /// I_thr in use.
+        pub threshold: f32,
+        /// ζ from the rule (else the scenario set it).
+        pub zeta_from_rule: bool,
+        /// I_thr from the rule (else the scenario set it).
+        pub threshold_from_rule: bool,
+    }
+
+    impl DetectorSource {
+        /// For the results file's `config`.
+        pub fn json(&self) -> serde_json::Value {
+            let from = |rule: bool| if rule { "link rule" } else { "scenario" };
+            serde_json::json!({
+                "zeta": self.zeta,
+                "threshold": self.threshold,
+                "zeta_from": from(self.zeta_from_rule),
+                "threshold_from": from(self.threshold_from_rule),
+            })
+        }
+    }
+
+    impl core::fmt::Display for DetectorSource {
+        fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+            let from = |rule: bool| if rule { "" } else { " (scenario)" };
+            write!(
+                f,
+                "ζ {:.2}{}, I_thr {}{}",
+                self.zeta,
+                from(self.zeta_from_rule),
+                self.threshold,
+                from(self.threshold_from_rule)
+            )
+        }
+    }
+
+    /// The number `scenario` sets for `detector.<key>` of `controller`, if any.
+    fn detector_value(scenario: &Scenario, controller: &str, key: &str) -> Option<f64> {
+        let v = scenario.controller_overrides(controller)?.get("detector")?.as_table()?.get(key)?;
+        v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+    }
+
+    /// Whether `scenario` sets `detector.<key>` of `controller` itself: it sets a value, and
+    /// not the one the built-in scenario of the same name ships (the real fields ship ζ 0.4,
+    /// I_thr 3 for the simulator's toio profile, which has no link rule; see
+    /// `scenarios/real_dense_pillar.toml`).
+    fn sets_detector(scenario: &Scenario, controller: &str, key: &str) -> bool {
+        let Some(v) = detector_value(scenario, controller, key) else { return false };
+        let shipped =
+            Scenario::builtin(&scenario.name).ok().and_then(|b| detector_value(&b, controller, key));
+        shipped != Some(v)
+    }
+
+    /// Set the detector of an SPH controller with the detector on by the rule, except for the
+    /// values the scenario sets itself (`detector.zeta`, `detector.threshold` under
+    /// `[controllers.<name>]`, key by key, other than a built-in's shipped values:
+    /// `sets_detector`). `None` for controllers without the detector.
+    pub fn apply_detector(
+        spec: &mut ControllerSpec,
+        scenario: &Scenario,
+        jitter_ms: f64,
+        compensation_ms: f64,
+    ) -> Option<DetectorSource> {
+        let ControllerParams::Sph(p) = &mut spec.params else { return None };
+        if !p.detector.enabled {
+            return None;
+        }
+        let name = spec.kind.name();
+        let (zeta_set, threshold_set) =
+            (sets_detector(scenario, name, "zeta"), sets_detector(scenario, name, "threshold"));
+        let period_ms = f64::from(p.period) * 1000.0;
+        if !zeta_set {
+            p.detector.zeta = zeta(jitter_ms, compensation_ms, period_ms);
+        }
+        if !threshold_set {
+            p.detector.threshold = THRESHOLD;
+        }
+        Some(DetectorSource {
+            zeta: p.detector.zeta,
+            threshold: p.detector.threshold,
+            zeta_from_rule: !zeta_set,
+            threshold_from_rule: !threshold_set,
+        })
+    }
+}
+
 mod run {
     //! `toio run`: trials through the bridge, on real or virtual cubes.
 
@@ -127,6 +225,8 @@ mod run {
     use sph_toio::bridge::{self, BridgeConfig, BridgeReport};
     use sph_toio::mat::{Mat, MatFrame, YAxis};
     use sph_toio::virtual_cube::{self, LinkModel, VirtualField, VirtualOptions};
+
+    use super::link_rule;
 
     /// Arguments of `toio run`.
     #[derive(Debug, Clone, Args)]
@@ -153,12 +253,15 @@ mod run {
         /// Base seed: trial k uses seed + k (placement, noise, link draws, controller).
         #[arg(long, default_value_t = 0)]
         pub seed: u64,
-        /// Virtual link: mean one-way latency, ms (both directions).
-        #[arg(long, default_value_t = 30.0)]
-        pub latency_ms: f64,
-        /// Virtual link: jitter (uniform ±), ms.
-        #[arg(long, default_value_t = 20.0)]
-        pub jitter_ms: f64,
+        /// Link: mean one-way latency, ms (both directions; default 30). Virtual cubes: the
+        /// simulated link. Real cubes: your measured link, if given; it sets the compensation
+        /// and the detector tolerance by the link rule (`sph_toio::link_rule`).
+        #[arg(long)]
+        pub latency_ms: Option<f64>,
+        /// Link: jitter (uniform ±), ms (default 20). Virtual: simulated; real: measured, sets
+        /// the detector tolerance by the link rule.
+        #[arg(long)]
+        pub jitter_ms: Option<f64>,
         /// Virtual link: fraction of notifications lost.
         #[arg(long, default_value_t = 0.05)]
         pub loss: f32,
@@ -166,8 +269,8 @@ mod run {
         #[arg(long, default_value_t = 0.0)]
         pub noise_mm: f32,
         /// Nominal latency for sph-core's latency compensator, ms (0 = off). Default: for
-        /// sph-obs, sph-obs-paper and sph, on virtual cubes the two one-way latencies plus one
-        /// 16.7 ms substep of sampling (77 ms at the defaults), on real cubes 150 ms (the toio
+        /// sph-obs, sph-obs-paper and sph, the link rule 1.45 × latency + 0.25 × jitter +
+        /// 28.5 ms (77 ms at the defaults; on real cubes without --latency-ms, 150 ms, the toio
         /// SDK's figure); off for rvo and bound (measured: they fail with it).
         #[arg(long)]
         pub compensate_ms: Option<f64>,
@@ -200,6 +303,8 @@ mod run {
         options: VirtualOptions,
         config: BridgeConfig,
         latency: LatencyParams,
+        /// Where the SPH detector's ζ and I_thr came from (`None`: no detector).
+        detector: Option<link_rule::DetectorSource>,
     }
 
     fn setup(a: &ToioRunArgs) -> Result<Setup> {
@@ -226,8 +331,9 @@ mod run {
         })?;
         let frame = MatFrame::new(mat, YAxis::Up);
         virtual_cube::check_field_on_mat(&scenario, &frame)?;
+        let (latency_ms, jitter_ms) = link_ms(a);
         let notifications =
-            LinkModel::new(ms(a.latency_ms, "latency-ms")?, ms(a.jitter_ms, "jitter-ms")?, a.loss)?;
+            LinkModel::new(ms(latency_ms, "latency-ms")?, ms(jitter_ms, "jitter-ms")?, a.loss)?;
         if !(a.noise_mm.is_finite() && a.noise_mm >= 0.0) {
             bail!("--noise-mm must be >= 0, got {}", a.noise_mm);
         }
@@ -242,12 +348,12 @@ mod run {
         if let Some(l) = a.speed_limit {
             config.speed_limit = l;
         }
-        // Virtual: a position is on average one latency plus about a substep (16.7 ms) old when
-        // the bridge reads it, and a command acts one latency later.
+        // The link rule (`sph_toio::link_rule`): on virtual cubes, and on real ones whose link
+        // latency is given; real cubes without one keep the toio SDK's 150 ms.
         let default_ms = if !compensates_by_default(kind) {
             0.0
-        } else if a.virtual_cubes {
-            2.0 * a.latency_ms + 17.0
+        } else if a.virtual_cubes || a.latency_ms.is_some() {
+            link_rule::compensation_ms(latency_ms, jitter_ms)
         } else {
             150.0
         };
@@ -261,8 +367,17 @@ mod run {
         } else {
             LatencyParams::OFF
         };
-        let spec = ControllerSpec::for_scenario(kind, &scenario, &a.scenario)?;
-        Ok(Setup { label, scenario, spec, frame, options, config, latency })
+        let mut spec = ControllerSpec::for_scenario(kind, &scenario, &a.scenario)?;
+        let detector = link_rule::apply_detector(&mut spec, &scenario, jitter_ms, c_ms);
+        Ok(Setup { label, scenario, spec, frame, options, config, latency, detector })
+    }
+
+    /// The link's one-way latency and jitter, ms: the options, or 30 ms ± 20 ms.
+    fn link_ms(a: &ToioRunArgs) -> (f64, f64) {
+        (
+            a.latency_ms.unwrap_or(link_rule::DEFAULT_LATENCY_MS),
+            a.jitter_ms.unwrap_or(link_rule::DEFAULT_JITTER_MS),
+        )
     }
 
     /// Whether `toio run` wraps `kind` in the latency compensator unless `--compensate-ms`
@@ -375,22 +490,22 @@ mod run {
             r.trajectory = None;
         }
         let row = Row::summarise(&s.label, kind.name(), profile, lean);
+        let (latency_ms, jitter_ms) = link_ms(a);
+        let compensation =
+            if s.latency.enabled { format!("{:.0} ms", s.latency.latency * 1000.0) } else { "off".into() };
+        let detector = s.detector.map_or_else(String::new, |d| format!(", {d}"));
         let heading = if a.virtual_cubes {
             format!(
-                "{} / {kind} / virtual cubes, {} ms ± {} ms, {:.0} % lost, compensation {}: {} trials (wall time {secs:.1} s)",
+                "{} / {kind} / virtual cubes, {latency_ms} ms ± {jitter_ms} ms, {:.0} % lost, compensation {compensation}{detector}: {} trials (wall time {secs:.1} s)",
                 s.label,
-                a.latency_ms,
-                a.jitter_ms,
                 100.0 * a.loss,
-                if s.latency.enabled {
-                    format!("{:.0} ms", s.latency.latency * 1000.0)
-                } else {
-                    "off".into()
-                },
                 row.trials
             )
         } else {
-            format!("{} / {kind} / real cubes: {} trials", s.label, row.trials)
+            format!(
+                "{} / {kind} / real cubes, compensation {compensation}{detector}: {} trials",
+                s.label, row.trials
+            )
         };
         print!(
             "{}",
@@ -418,8 +533,15 @@ mod run {
                 "base_seed": a.seed,
                 "virtual": a.virtual_cubes,
                 "mat": a.mat,
-                "link": {"latency_ms": a.latency_ms, "jitter_ms": a.jitter_ms, "loss": a.loss, "noise_mm": a.noise_mm},
+                "link": {
+                    "latency_ms": latency_ms,
+                    "jitter_ms": jitter_ms,
+                    "given": {"latency_ms": a.latency_ms.is_some(), "jitter_ms": a.jitter_ms.is_some()},
+                    "loss": a.loss,
+                    "noise_mm": a.noise_mm,
+                },
                 "latency_compensation": s.latency,
+                "detector_tolerance": s.detector.map(|d| d.json()),
                 "profile": RobotProfile::TOIO,
                 "bridge": {
                     "period_s": trials.first().map(|(_, r)| r.period.as_secs_f64()),
@@ -623,6 +745,114 @@ mod tests {
         assert!(!compensation("rvo", &[]).0);
         assert!(compensation("bound", &["--compensate-ms", "77"]).0);
         assert!(!compensation("sph-obs", &["--compensate-ms", "0"]).0);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// A short virtual run's results JSON (`config`), with `extra` options.
+    fn run_config(scenario: &str, extra: &[&str]) -> (serde_json::Value, sph_sim::Row) {
+        static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let k = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("sph-toio-rule-{}-{k}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let json = dir.join("r.json");
+        let mut argv = vec!["toio", "run", "--scenario", scenario, "--controller", "sph-obs", "--virtual"];
+        argv.extend_from_slice(extra);
+        argv.extend_from_slice(&["--json", json.to_str().unwrap()]);
+        let ToioCmd::Run(a) = Cli::try_parse_from(argv).unwrap().toio.cmd else { unreachable!() };
+        run::run(&a).unwrap();
+        let doc: sph_sim::Results = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        (doc.config, doc.rows.into_iter().next().unwrap())
+    }
+
+    fn detector_of(config: &serde_json::Value) -> (f64, f64) {
+        let p = &config["jobs"][0]["params"]["sph"]["detector"];
+        (p["zeta"].as_f64().unwrap(), p["threshold"].as_f64().unwrap())
+    }
+
+    /// `toio run` sets the compensation and the detector from the link (sph_toio::link_rule)
+    /// and records where they came from; the built-in real field's own ζ 0.4 (the simulator's)
+    /// does not stop the rule, even loaded from its file, but a scenario's own `detector.zeta`
+    /// wins over the rule while the rule still fills in the threshold.
+    #[test]
+    fn the_link_rule_sets_compensation_and_detector_unless_the_scenario_does() {
+        let short = ["--cubes", "2", "--time-limit", "0.3"];
+        let (c, _) = run_config("real_dense_pillar", &short);
+        assert!((c["latency_compensation"]["latency"].as_f64().unwrap() - 0.077).abs() < 1e-6);
+        assert_eq!(c["detector_tolerance"]["zeta_from"], "link rule");
+        let (z, t) = detector_of(&c);
+        assert!((z - 0.4).abs() < 1e-6 && t == 3.0, "{z} {t}");
+
+        let worse = [&short[..], &["--latency-ms", "80", "--jitter-ms", "40"]].concat();
+        let (c, _) = run_config("real_dense_pillar", &worse);
+        assert!((c["latency_compensation"]["latency"].as_f64().unwrap() - 0.1545).abs() < 1e-6);
+        let (z, t) = detector_of(&c);
+        assert!((z - 0.709).abs() < 1e-3 && t == 3.0, "{z} {t}");
+        // --compensate-ms overrides L_c, and ζ follows it.
+        let fixed = [&worse[..], &["--compensate-ms", "100"]].concat();
+        let (c, _) = run_config("real_dense_pillar", &fixed);
+        assert!((detector_of(&c).0 - 0.6).abs() < 1e-6);
+
+        let dir = std::env::temp_dir().join(format!("sph-toio-rule-scn-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // The shipped file by path: its ζ 0.4 is the built-in's (the simulator's), the rule wins.
+        let shipped = include_str!("../../scenarios/real_dense_pillar.toml");
+        let same = dir.join("pillar_same.toml");
+        std::fs::write(&same, shipped).unwrap();
+        let (c, _) = run_config(same.to_str().unwrap(), &worse);
+        assert!((detector_of(&c).0 - 0.709).abs() < 1e-3);
+        assert_eq!(c["detector_tolerance"]["zeta_from"], "link rule");
+        // A value of the user's own wins, key by key.
+        let file = dir.join("pillar_zeta.toml");
+        let line = "[controllers.sph-obs]\ndetector = { zeta = 0.4, threshold = 3.0 }";
+        assert!(shipped.contains(line));
+        let text =
+            shipped.replacen(line, "[controllers.sph-obs]\ndetector = { zeta = 0.35, threshold = 3.0 }", 1);
+        std::fs::write(&file, text).unwrap();
+        let (c, _) = run_config(file.to_str().unwrap(), &worse);
+        let (z, t) = detector_of(&c);
+        assert!((z - 0.35).abs() < 1e-6 && t == 3.0, "{z} {t}");
+        assert_eq!(c["detector_tolerance"]["zeta_from"], "scenario");
+        assert_eq!(c["detector_tolerance"]["threshold_from"], "link rule");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// Worse links than Table II's: 80 ms ± 40 ms (the tolerance's case) and 50 ms ± 0 (the
+    /// compensation's: ζ stays at 0.4 there). With the link rule sph-obs reaches the goal on the
+    /// Dense pillar (seeds 15 and 8); with the settings before the rule (L_c = 2L + 17, 177
+    /// and 117 ms, ζ 0.4 fixed by the scenario, here a copy of the field under another name)
+    /// it does not in the same time and records several times the points (the cascade of
+    /// false detections).
+    #[test]
+    fn worse_links_succeed_with_the_link_rule() {
+        let dir = std::env::temp_dir().join(format!("sph-toio-rule-old-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // The shipped field under another name: its ζ 0.4, I_thr 3 are then the scenario's own.
+        let file = dir.join("pillar_old.toml");
+        let shipped = include_str!("../../scenarios/real_dense_pillar.toml");
+        assert!(shipped.contains("name = \"real_dense_pillar\""));
+        std::fs::write(&file, shipped.replacen("name = \"real_dense_pillar\"", "name = \"pillar_old\"", 1))
+            .unwrap();
+        for (seed, latency, jitter, old_ms) in [("15", "80", "40", "177"), ("8", "50", "0", "117")] {
+            let link = ["--seed", seed, "--latency-ms", latency, "--jitter-ms", jitter];
+            let (_, row) = run_config("real_dense_pillar", &link);
+            let rec = &row.records[0];
+            assert!(rec.success, "{latency} ± {jitter}: {} points", rec.collision_points.len());
+            let t = rec.time_to_goal_s.unwrap();
+            assert!(t < 15.0, "{t}");
+
+            let limit = format!("{t}");
+            let old = [&link[..], &["--compensate-ms", old_ms, "--time-limit", &limit]].concat();
+            let (_, before) = run_config(file.to_str().unwrap(), &old);
+            let b = &before.records[0];
+            assert!(!b.success, "{latency} ± {jitter}");
+            assert!(
+                b.collision_points.len() > 3 * rec.collision_points.len(),
+                "{latency} ± {jitter}: before {} points, with the rule {} in {t} s",
+                b.collision_points.len(),
+                rec.collision_points.len()
+            );
+        }
         std::fs::remove_dir_all(&dir).ok();
     }
 

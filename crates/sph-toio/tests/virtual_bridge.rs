@@ -9,6 +9,7 @@ use sph_core::registry::{ControllerKind, ControllerParams, build_controller};
 use sph_sim::Scenario;
 use sph_toio::bridge::{self, BridgeConfig, EventKind, Outcome};
 use sph_toio::failsafe::InactiveReason;
+use sph_toio::link_rule;
 use sph_toio::mat::{Mat, MatFrame, YAxis};
 use sph_toio::protocol::{Characteristic, Command, MotorCommand};
 use sph_toio::virtual_cube::{self, VirtualCube, VirtualField, VirtualOptions};
@@ -187,10 +188,10 @@ fn a_cube_that_drops_out_is_stopped_and_the_rest_carry_on() {
     }
 }
 
-/// One Table II trial of `kind` with the scenario's own controller parameters (its
-/// `[controllers.<name>]` overrides, as `sph-swarm toio run` builds them) on the Table II
-/// link (30 ms ± 20 ms, 5 % lost), compensated at 77 ms; `set_b` replaces the detector's
-/// threshold and ζ by set B's (2.0, 0.3).
+/// One Table II trial of sph-obs with the scenario's own controller parameters and the
+/// detector tolerance of the link rule (`sph_toio::link_rule`, as `sph-swarm toio run` builds
+/// them) on the Table II link (30 ms ± 20 ms, 5 % lost), compensated at the rule's 77 ms;
+/// `set_b` keeps set B's detector (threshold 2.0, ζ 0.3) instead.
 fn table_ii_trial(field_name: &str, seed: u64, set_b: bool, time_limit: Option<f32>) -> bridge::BridgeReport {
     use sph_sim::ControllerFactory as _;
     let mut scenario = Scenario::builtin(field_name).expect("scenario");
@@ -199,13 +200,17 @@ fn table_ii_trial(field_name: &str, seed: u64, set_b: bool, time_limit: Option<f
     }
     let mut spec =
         sph_sim::ControllerSpec::for_scenario(ControllerKind::SphObs, &scenario, field_name).expect("spec");
+    let compensation_ms = link_rule::compensation_ms(30.0, 20.0);
+    let ControllerParams::Sph(p) = &mut spec.params else { panic!("not an SPH controller") };
     if set_b {
-        let ControllerParams::Sph(p) = &mut spec.params else { panic!("not an SPH controller") };
         p.detector.threshold = 2.0;
         p.detector.zeta = 0.3;
+    } else {
+        p.detector.threshold = link_rule::THRESHOLD;
+        p.detector.zeta = link_rule::zeta(20.0, compensation_ms, 100.0);
     }
     let c = spec.build(scenario.robots.count, seed).expect("controller");
-    let params = LatencyParams { latency: 0.077, motor_tau: 0.04, enabled: true };
+    let params = LatencyParams { latency: (compensation_ms / 1000.0) as f32, motor_tau: 0.04, enabled: true };
     let mut c = compensate(c, params).expect("compensator");
     let (mut field, mut cubes) =
         VirtualField::placed(&scenario, FRAME, seed, &VirtualOptions::toio_ble(seed)).expect("field");
@@ -213,12 +218,13 @@ fn table_ii_trial(field_name: &str, seed: u64, set_b: bool, time_limit: Option<f
     run_blocking(c.as_mut(), &mut cubes, &mut field, &cfg)
 }
 
-/// Issue #5 (Table II through virtual cubes): with the real fields' detector settings
-/// (ζ = 0.4, I_thr = 3 in `scenarios/real_dense_pillar.toml`) sph-obs reaches the goal on
-/// seed 0, where set B's detector (ζ = 0.3, I_thr = 2) fails; over the same time set B
-/// records several times the points (false detections under the link's latency and jitter).
+/// Issue #5 (Table II through virtual cubes): with the link rule's detector tolerance at the
+/// Table II link (ζ = 0.4, I_thr = 3, what the real fields ship for the simulator) sph-obs
+/// reaches the goal on seed 0, where set B's detector (ζ = 0.3, I_thr = 2) fails; over the
+/// same time set B records several times the points (false detections under the link's
+/// latency and jitter).
 #[test]
-fn table_ii_dense_pillar_needs_the_real_field_detector() {
+fn table_ii_dense_pillar_needs_the_link_rule_detector() {
     let scenario = Scenario::builtin("real_dense_pillar").expect("scenario");
     let ControllerParams::Sph(p) =
         sph_sim::ControllerSpec::for_scenario(ControllerKind::SphObs, &scenario, "real_dense_pillar")
@@ -227,7 +233,10 @@ fn table_ii_dense_pillar_needs_the_real_field_detector() {
     else {
         panic!("not an SPH controller")
     };
+    // The field ships the same values for the simulator's toio profile (sph-swarm run).
     assert_eq!((p.detector.zeta, p.detector.threshold), (0.4, 3.0), "the scenario's override");
+    assert_eq!(link_rule::compensation_ms(30.0, 20.0), 77.0);
+    assert_eq!((link_rule::zeta(20.0, 77.0, 100.0), link_rule::THRESHOLD), (0.4, 3.0));
 
     let tuned = table_ii_trial("real_dense_pillar", 0, false, None);
     assert_eq!(tuned.outcome, Outcome::Success, "{} points", tuned.collision_points.len());
@@ -243,7 +252,7 @@ fn table_ii_dense_pillar_needs_the_real_field_detector() {
     );
 }
 
-/// Issue #5: the Pocket maze through virtual cubes with the real field's detector settings.
+/// Issue #5: the Pocket maze through virtual cubes with the link rule's detector tolerance.
 #[test]
 fn table_ii_pocket_maze_reaches_the_goal() {
     let r = table_ii_trial("real_pocket_maze", 0, false, None);
