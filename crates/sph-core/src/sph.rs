@@ -438,8 +438,8 @@ struct Scratch {
     // memory order below the grid threshold), as two plain arrays.
     ox: Vec<Real>,
     oy: Vec<Real>,
-    // Goal distance of each slot, and the unscaled f_obs of each slot from the point-side
-    // pass (`SphController::obstacle_pass`).
+    // `SphController::d_goal` in slot order, and the unscaled f_obs of each slot from the
+    // point-side pass (`SphController::obstacle_pass`).
     d_goal: Vec<Real>,
     fo: Vec<[Real; 2]>,
 }
@@ -467,6 +467,9 @@ pub struct SphController {
     /// The memory revision that `point_grid` and the scan arrays `s.ox`/`s.oy` were built for.
     points_rev: Option<u64>,
     q: Vec<Vector>,
+    /// ‖q_ref − q_i‖ of every robot this step, m (with the detector on: the stagnation
+    /// detector's and the goal horizon's distance, computed once).
+    d_goal: Vec<Real>,
     /// (sin θ, cos θ) of every robot's heading this step.
     sc: Vec<(Real, Real)>,
     v_obs: Vec<Vector>,
@@ -532,6 +535,7 @@ impl SphController {
             point_grid_on: false,
             points_rev: None,
             q: Vec::new(),
+            d_goal: Vec::new(),
             sc: Vec::new(),
             v_obs: Vec::new(),
             hits: Vec::new(),
@@ -840,19 +844,12 @@ impl SphController {
     /// queries the robots' cell grid once, instead of every robot querying the points'. A
     /// point is applied to its robots in the order of `s.ox`/`s.oy`, the order in which
     /// [`SphController::obstacle_force`] sums them, so both give the same numbers.
-    fn obstacle_pass(&mut self, obs: &Observation<'_>, count: usize) {
+    fn obstacle_pass(&mut self, count: usize) {
         let s = &mut self.s;
         s.fo.clear();
         s.fo.resize(count, [0.0; 2]);
         if s.ox.is_empty() || self.params.k_obs == 0.0 {
             return;
-        }
-        s.d_goal.clear();
-        s.d_goal.resize(count, 0.0);
-        for (i, &slot) in s.slot_of.iter().enumerate() {
-            if slot != u32::MAX {
-                s.d_goal[slot as usize] = sqrt((obs.targets.get(i) - self.q[i]).norm_squared());
-            }
         }
         let k = self.kernel_obs;
         let rmin2 = self.params.r_min_obs * self.params.r_min_obs;
@@ -889,6 +886,9 @@ impl SphController {
             let (sn, cs) = crate::math::sin_cos(r.heading);
             self.sc[i] = (sn, cs);
             self.q[i] = r.position + Vector::new(cs, sn) * p.drive.offset;
+            if p.detector.enabled {
+                self.d_goal[i] = sqrt((obs.targets.get(i) - self.q[i]).norm_squared());
+            }
             if obs.is_active(i) {
                 let first = self.det[i].prev_q.is_none();
                 let (v, hit) = detector::update(&p.detector, &mut self.det[i], self.q[i], dt, p.v_max);
@@ -897,13 +897,10 @@ impl SphController {
                 if let Some(st) = &p.detector.stagnation
                     && p.detector.enabled
                     && !first
+                    && detector::update_stagnation(st, &mut self.det[i], v, self.d_goal[i])
+                    && (!st.near_points_only || self.terms[i].obstacle != Vector::zeros())
                 {
-                    let d_goal = sqrt((obs.targets.get(i) - self.q[i]).norm_squared());
-                    if detector::update_stagnation(st, &mut self.det[i], v, d_goal)
-                        && (!st.near_points_only || self.terms[i].obstacle != Vector::zeros())
-                    {
-                        self.hits[i] |= HIT_STAGNATION;
-                    }
+                    self.hits[i] |= HIT_STAGNATION;
                 }
             } else {
                 self.det[i] = DetectorState::default();
@@ -928,7 +925,7 @@ impl SphController {
         };
         {
             let s = &mut self.s;
-            for v in [&mut s.px, &mut s.py, &mut s.pressure] {
+            for v in [&mut s.px, &mut s.py, &mut s.pressure, &mut s.d_goal] {
                 v.clear();
                 v.resize(count, 0.0);
             }
@@ -941,6 +938,7 @@ impl SphController {
                 let (q, v) = (self.q[i], self.vel[i]);
                 s.px[a] = q.x;
                 s.py[a] = q.y;
+                s.d_goal[a] = self.d_goal[i];
                 let r = &mut s.rec[a];
                 (r[X], r[Y], r[VX], r[VY]) = (q.x, q.y, v.x, v.y);
                 a += 1;
@@ -1029,9 +1027,9 @@ impl SphController {
                 position: (obs.targets.get(i) - q) * p.k_p - damped * p.k_d,
                 obstacle: if point_side {
                     let [fx, fy] = self.s.fo[a];
-                    if self.s.ox.is_empty() { Vector::zeros() } else { self.obstacle_gain(fx, fy) }
+                    self.obstacle_gain(fx, fy)
                 } else if p.detector.enabled {
-                    self.obstacle_force(q, sqrt((obs.targets.get(i) - q).norm_squared()))
+                    self.obstacle_force(q, self.d_goal[i])
                 } else {
                     Vector::zeros()
                 },
@@ -1109,6 +1107,8 @@ impl Controller for SphController {
         self.det.resize(n, DetectorState::default());
         self.q.clear();
         self.q.resize(n, Vector::zeros());
+        self.d_goal.clear();
+        self.d_goal.resize(n, 0.0);
         self.sc.clear();
         self.sc.resize(n, (0.0, 1.0));
         self.v_obs.clear();
@@ -1144,7 +1144,7 @@ impl Controller for SphController {
         self.pass_force(count);
         let point_side = self.point_side();
         if point_side {
-            self.obstacle_pass(obs, count);
+            self.obstacle_pass(count);
         }
         self.integrate(obs, out, point_side);
         Ok(())
