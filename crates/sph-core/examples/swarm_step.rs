@@ -1,5 +1,5 @@
 //! Drive a swarm of N robots (holonomic stand-in kinematics, no physics) for a number of
-//! control cycles and print the median controller step time.
+//! control cycles and print the median (and fastest) controller step time.
 //!
 //! `cargo run --release -p sph-core --example swarm_step -- 10000 50`
 
@@ -55,10 +55,12 @@ fn main() {
     });
     times.sort_by(f64::total_cmp);
     let med = times[times.len() / 2];
+    // The fastest step too: on a shared machine other load only ever adds time.
     println!(
-        "N = {n}: median step {:.3} ms ({:.1} ns per robot), {} collision points after {steps} steps, fingerprint {fingerprint:016x}",
+        "N = {n}: median step {:.3} ms ({:.1} ns per robot; fastest {:.1}), {} collision points after {steps} steps, fingerprint {fingerprint:016x}",
         med * 1e3,
         med * 1e9 / n as f64,
+        times[0] * 1e9 / n as f64,
         ctrl.collision_points().len()
     );
 }

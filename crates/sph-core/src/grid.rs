@@ -5,6 +5,10 @@
 //! block row are contiguous in sorted order, so a query scans three contiguous ranges.
 //! Points far apart (an outlier kilometres away) cannot blow up memory: the cell count is
 //! capped, and the cells grow instead (still correct, only more candidates per query).
+//!
+//! The cells are stored with an empty column on each side and an empty row after the last,
+//! so that a stored point's half shell is three look-ups from its own cell, with no clamping
+//! at the borders (the padding holds no point, so the sorted order is that of the plain grid).
 
 use alloc::vec::Vec;
 
@@ -18,8 +22,13 @@ pub struct CellGrid {
     origin: Vector,
     nx: usize,
     ny: usize,
-    /// `start[c]..start[c + 1]` are the sorted slots of cell `c`.
+    /// Row stride of the padded cell numbering, `nx + 2` (column −1 and column nx are
+    /// padding).
+    stride: usize,
+    /// `start[c]..start[c + 1]` are the sorted slots of padded cell `c`.
     start: Vec<u32>,
+    /// The padded cell of each sorted slot.
+    slot_cell: Vec<u32>,
     /// `order[s]` is the original index of the point in sorted slot `s`.
     order: Vec<u32>,
     /// The cell of each original point.
@@ -52,6 +61,8 @@ impl CellGrid {
         if count == 0 {
             self.nx = 0;
             self.ny = 0;
+            self.stride = 0;
+            self.slot_cell.clear();
             self.start.clear();
             self.start.push(0);
             self.cell_of.resize(points.len(), u32::MAX);
@@ -76,7 +87,9 @@ impl CellGrid {
         self.origin = lo;
         self.nx = (ext.x * self.inv_cell) as usize + 1;
         self.ny = (ext.y * self.inv_cell) as usize + 1;
-        let ncell = self.nx * self.ny;
+        self.stride = self.nx + 2;
+        // Rows 0..ny and one padding row.
+        let ncell = self.stride * (self.ny + 1);
         self.start.clear();
         self.start.resize(ncell + 1, 0);
         for (i, p) in points.iter().enumerate() {
@@ -92,6 +105,7 @@ impl CellGrid {
             self.start[c + 1] += self.start[c];
         }
         self.order.resize(count, 0);
+        self.slot_cell.resize(count, 0);
         // Stable counting sort: slots of a cell hold points in increasing original index.
         self.fill.clear();
         self.fill.extend_from_slice(&self.start[..ncell]);
@@ -99,6 +113,7 @@ impl CellGrid {
             if c != u32::MAX {
                 let s = &mut self.fill[c as usize];
                 self.order[*s as usize] = i as u32;
+                self.slot_cell[*s as usize] = c;
                 *s += 1;
             }
         }
@@ -111,10 +126,11 @@ impl CellGrid {
         (cx.min(self.nx - 1), cy.min(self.ny - 1))
     }
 
+    /// The padded cell of `p`.
     #[inline(always)]
     fn cell_index(&self, p: &Vector) -> usize {
         let (cx, cy) = self.cell_coords(p);
-        cy * self.nx + cx
+        cy * self.stride + cx + 1
     }
 
     /// Original indices of the points, in cell order.
@@ -159,7 +175,7 @@ impl CellGrid {
             if y < 0 || y >= self.ny as isize {
                 continue;
             }
-            let row = y as usize * self.nx;
+            let row = y as usize * self.stride + 1;
             out[k] = (self.start[row + x0], self.start[row + x1 + 1]);
         }
         out
@@ -167,27 +183,23 @@ impl CellGrid {
 }
 
 impl CellGrid {
-    /// The "forward half shell" of sorted slot `slot` (a stored point at `p`): two contiguous
-    /// ranges of slots holding every stored point that may lie within the build radius and
+    /// The "forward half shell" of sorted slot `slot`: two contiguous ranges of slots holding
+    /// every stored point that may lie within the build radius of the point in `slot` and
     /// comes *after* `slot` in the half-shell order. Over all slots, every unordered pair of
     /// neighbours is seen exactly once, so pair terms can be computed once and applied to
     /// both points (Newton's third law).
     ///
     /// The cells visited relative to the point's own cell (cx, cy) are: its own cell after
     /// `slot`, (cx + 1, cy), and (cx − 1 ..= cx + 1, cy + 1).
+    ///
+    /// # Panics
+    /// If `slot` is not a slot of the grid (`slot >= len()`).
     #[inline]
-    pub fn half_shell_ranges(&self, slot: u32, p: &Vector) -> [(u32, u32); 2] {
-        let (cx, cy) = self.cell_coords(p);
-        let row = cy * self.nx;
-        let x1 = (cx + 1).min(self.nx - 1);
-        let first = (slot + 1, self.start[row + x1 + 1]);
-        let second = if cy + 1 < self.ny {
-            let row = row + self.nx;
-            (self.start[row + cx.saturating_sub(1)], self.start[row + x1 + 1])
-        } else {
-            (0, 0)
-        };
-        [first, second]
+    pub fn half_shell_ranges(&self, slot: u32) -> [(u32, u32); 2] {
+        let c = self.slot_cell[slot as usize] as usize;
+        // The padding column and row make every neighbour cell index valid.
+        let below = c + self.stride;
+        [(slot + 1, self.start[c + 2]), (self.start[below - 1], self.start[below + 2])]
     }
 }
 
@@ -255,7 +267,7 @@ mod tests {
         let mut seen = alloc::collections::BTreeSet::new();
         for slot in 0..g.len() as u32 {
             let i = g.order()[slot as usize];
-            for (lo, hi) in g.half_shell_ranges(slot, &pts[i as usize]) {
+            for (lo, hi) in g.half_shell_ranges(slot) {
                 for s2 in lo..hi {
                     let j = g.order()[s2 as usize];
                     if (pts[i as usize] - pts[j as usize]).norm_squared() <= r * r {
@@ -294,7 +306,7 @@ mod tests {
         pts.push(Vector::new(1.0e6, -1.0e6));
         let mut g = CellGrid::new();
         g.build(&pts, 0.05, |_| true);
-        assert!(g.start.len() <= 4 * pts.len() + 65);
+        assert!(g.start.len() <= 4 * pts.len() + 65 + 3 * g.stride, "{} cells", g.start.len());
         for q in &pts {
             assert_eq!(via_grid(&g, &pts, q, 0.05), brute(&pts, q, 0.05));
         }

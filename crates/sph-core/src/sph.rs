@@ -32,7 +32,7 @@
 
 use alloc::vec::Vec;
 
-use crate::controller::{Command, Controller, Observation, check_out};
+use crate::controller::{Command, Controller, Observation, Targets, check_out};
 use crate::detector::{
     self, CollisionMemory, DetectorCommand, DetectorParams, DetectorState, GapMeasure, MemoryParams,
     StagnationParams,
@@ -432,6 +432,8 @@ struct Scratch {
     // W / max(r², r_min²) of each pair (the repulsion factor of eq. 6), beside `pr`: the
     // division runs once per pair in the vectorised kernel loop, not in the force pass.
     pr_rep: Vec<Real>,
+    // The active robots in index order (the slot order of `NeighborSearch::AllPairs`).
+    all: Vec<u32>,
     // Slot of each original robot (u32::MAX if inactive).
     slot_of: Vec<u32>,
     // The collision points in the order the obstacle term scans them (point-grid order, or
@@ -441,7 +443,8 @@ struct Scratch {
     // `SphController::d_goal` in slot order, and the unscaled f_obs of each slot from the
     // point-side pass (`SphController::obstacle_pass`).
     d_goal: Vec<Real>,
-    fo: Vec<[Real; 2]>,
+    fox: Vec<Real>,
+    foy: Vec<Real>,
 }
 
 /// The SPH swarm controller; with its detector enabled, the paper's method.
@@ -485,6 +488,10 @@ const HIT_COLLISION: u8 = 1;
 /// `hits` flag: the stagnation detector fired.
 const HIT_STAGNATION: u8 = 2;
 
+/// The vector width the point-side obstacle pass pads its ranges to (four f32 lanes: SSE2,
+/// the x86-64 baseline; NEON).
+const LANES: usize = 4;
+
 /// Below this many collision points the obstacle term scans them all; above, a grid is used.
 const POINT_GRID_THRESHOLD: usize = 48;
 
@@ -505,6 +512,19 @@ fn point_factor(k: &Kernel, r2: Real, rmin2: Real, far2: Real, reach: Real, inv_
         }
     }
     Some(w / if r2 > rmin2 { r2 } else { rmin2 })
+}
+
+/// [`point_factor`] without a branch: the factor, or exactly 0 where `point_factor` gives
+/// `None`. Every operation runs on every candidate, so loops over it vectorise; `reach` is
+/// infinite without a goal horizon (then `inv_delta` = 0 and nothing fades).
+#[inline(always)]
+fn point_factor_masked(k: &Kernel, r2: Real, rmin2: Real, far2: Real, reach: Real, inv_delta: Real) -> Real {
+    let inside = r2 >= 1e-12 && r2 <= k.cutoff2 && r2 < far2;
+    let w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
+    let fade = (reach - sqrt(r2)) * inv_delta;
+    let w = if inv_delta > 0.0 && fade < 1.0 { w * fade } else { w };
+    let c = w / if r2 > rmin2 { r2 } else { rmin2 };
+    if inside { c } else { 0.0 }
 }
 
 impl SphController {
@@ -638,7 +658,7 @@ impl SphController {
             s.pr_start.push(used as u32);
             let pa = Vector::new(s.px[a], s.py[a]);
             let ranges = match self.params.search {
-                NeighborSearch::Grid => self.grid.half_shell_ranges(a as u32, &pa),
+                NeighborSearch::Grid => self.grid.half_shell_ranges(a as u32),
                 NeighborSearch::AllPairs => [(a as u32 + 1, count as u32), (0, 0)],
             };
             let total: usize = ranges.iter().map(|&(lo, hi)| hi.saturating_sub(lo) as usize).sum();
@@ -846,31 +866,39 @@ impl SphController {
     /// [`SphController::obstacle_force`] sums them, so both give the same numbers.
     fn obstacle_pass(&mut self, count: usize) {
         let s = &mut self.s;
-        s.fo.clear();
-        s.fo.resize(count, [0.0; 2]);
+        for v in [&mut s.fox, &mut s.foy] {
+            v.clear();
+            v.resize(count, 0.0);
+        }
         if s.ox.is_empty() || self.params.k_obs == 0.0 {
             return;
         }
         let k = self.kernel_obs;
         let rmin2 = self.params.r_min_obs * self.params.r_min_obs;
-        let horizon = self.params.goal_horizon;
-        let inv_delta = horizon.map_or(0.0, |d| 1.0 / d);
+        // Without a horizon every robot's reach is infinite and nothing fades (δ⁻¹ = 0).
+        let (delta, inv_delta) = self.params.goal_horizon.map_or((Real::INFINITY, 0.0), |d| (d, 1.0 / d));
         for (&cx, &cy) in s.ox.iter().zip(&s.oy) {
-            for (lo, hi) in self.grid.candidate_ranges(&Vector::new(cx, cy)) {
-                for b in lo as usize..hi as usize {
-                    let (dx, dy) = (s.px[b] - cx, s.py[b] - cy);
-                    // As in `obstacle_force`: the goal horizon of this robot.
-                    let (far2, reach) = match horizon {
-                        Some(delta) => {
-                            let reach = s.d_goal[b] + delta;
-                            (reach * reach, reach)
-                        }
-                        None => (Real::INFINITY, 0.0),
-                    };
-                    if let Some(c) = point_factor(&k, dx * dx + dy * dy, rmin2, far2, reach, inv_delta) {
-                        s.fo[b][0] += dx * c;
-                        s.fo[b][1] += dy * c;
-                    }
+            let ranges = self.grid.candidate_ranges(&Vector::new(cx, cy));
+            for (r, &(lo, hi)) in ranges.iter().enumerate() {
+                let (lo, hi) = (lo as usize, hi as usize);
+                if lo >= hi {
+                    continue;
+                }
+                // Branch-free over the range (it vectorises): a candidate outside the support
+                // or the horizon adds an exact zero, so the sums equal `obstacle_force`'s.
+                // Hence the range may also be stretched to a whole number of vector lanes, up
+                // to the next range (so that no robot is visited twice) or the last slot.
+                let limit = ranges[r + 1..].iter().find(|&&(a, b)| a < b).map_or(count, |&(a, _)| a as usize);
+                let hi = (lo + (hi - lo).next_multiple_of(LANES)).min(limit).max(hi);
+                let (xs, ys, dg) = (&s.px[lo..hi], &s.py[lo..hi], &s.d_goal[lo..hi]);
+                let (fx, fy) = (&mut s.fox[lo..hi], &mut s.foy[lo..hi]);
+                for t in 0..xs.len() {
+                    let (dx, dy) = (xs[t] - cx, ys[t] - cy);
+                    let reach = dg[t] + delta;
+                    let c =
+                        point_factor_masked(&k, dx * dx + dy * dy, rmin2, reach * reach, reach, inv_delta);
+                    fx[t] += dx * c;
+                    fy[t] += dy * c;
                 }
             }
         }
@@ -881,14 +909,23 @@ impl SphController {
         let n = self.n;
         let p = self.params;
         let dt = p.period;
-        for i in 0..n {
-            let r = obs.robots[i];
+        // Three loops, so that the trigonometry, the goal distances and the detector's
+        // divisions each run back to back (the last two vectorise or pipeline).
+        for ((r, sc), q) in obs.robots.iter().zip(&mut self.sc).zip(&mut self.q) {
             let (sn, cs) = crate::math::sin_cos(r.heading);
-            self.sc[i] = (sn, cs);
-            self.q[i] = r.position + Vector::new(cs, sn) * p.drive.offset;
-            if p.detector.enabled {
-                self.d_goal[i] = sqrt((obs.targets.get(i) - self.q[i]).norm_squared());
+            *sc = (sn, cs);
+            *q = r.position + Vector::new(cs, sn) * p.drive.offset;
+        }
+        if p.detector.enabled {
+            let dist = |d: &mut Real, q: &Vector, g: Vector| *d = sqrt((g - q).norm_squared());
+            match obs.targets {
+                Targets::Single(g) => self.d_goal.iter_mut().zip(&self.q).for_each(|(d, q)| dist(d, q, g)),
+                Targets::PerRobot(gs) => {
+                    self.d_goal.iter_mut().zip(&self.q).zip(gs).for_each(|((d, q), &g)| dist(d, q, g))
+                }
             }
+        }
+        for i in 0..n {
             if obs.is_active(i) {
                 let first = self.det[i].prev_q.is_none();
                 let (v, hit) = detector::update(&p.detector, &mut self.det[i], self.q[i], dt, p.v_max);
@@ -915,40 +952,37 @@ impl SphController {
     fn sort_into_slots(&mut self, obs: &Observation<'_>) -> usize {
         let n = self.n;
         let p = self.params;
-        let count = match p.search {
-            NeighborSearch::Grid => {
-                self.grid.build(&self.q, self.kernel.cutoff, |i| obs.is_active(i));
-                self.grid.len()
-            }
+        if p.search == NeighborSearch::Grid {
+            self.grid.build(&self.q, self.kernel.cutoff, |i| obs.is_active(i));
+        } else {
             // One candidate range holding every active robot in index order.
-            NeighborSearch::AllPairs => (0..n).filter(|&i| obs.is_active(i)).count(),
-        };
-        {
-            let s = &mut self.s;
-            for v in [&mut s.px, &mut s.py, &mut s.pressure, &mut s.d_goal] {
-                v.clear();
-                v.resize(count, 0.0);
-            }
-            s.rec.clear();
-            s.rec.resize(count, [0.0; 8]);
-            s.slot_of.iter_mut().for_each(|x| *x = u32::MAX);
-            let mut a = 0;
-            let mut place = |i: usize| {
-                s.slot_of[i] = a as u32;
-                let (q, v) = (self.q[i], self.vel[i]);
-                s.px[a] = q.x;
-                s.py[a] = q.y;
-                s.d_goal[a] = self.d_goal[i];
-                let r = &mut s.rec[a];
-                (r[X], r[Y], r[VX], r[VY]) = (q.x, q.y, v.x, v.y);
-                a += 1;
-            };
-            match p.search {
-                NeighborSearch::Grid => self.grid.order().iter().for_each(|&i| place(i as usize)),
-                NeighborSearch::AllPairs => (0..n).filter(|&i| obs.is_active(i)).for_each(&mut place),
-            }
+            self.s.all.clear();
+            self.s.all.extend((0..n as u32).filter(|&i| obs.is_active(i as usize)));
         }
-
+        let s = &mut self.s;
+        let order = if p.search == NeighborSearch::Grid { self.grid.order() } else { &s.all };
+        let count = order.len();
+        // Gathers into cell order, one array at a time (each loop is a plain indexed copy).
+        let (q, vel, d_goal) = (&self.q, &self.vel, &self.d_goal);
+        s.px.clear();
+        s.px.extend(order.iter().map(|&i| q[i as usize].x));
+        s.py.clear();
+        s.py.extend(order.iter().map(|&i| q[i as usize].y));
+        s.d_goal.clear();
+        s.d_goal.extend(order.iter().map(|&i| d_goal[i as usize]));
+        s.rec.clear();
+        s.rec.extend(order.iter().map(|&i| {
+            let (q, v) = (q[i as usize], vel[i as usize]);
+            let mut r = [0.0; 8];
+            (r[X], r[Y], r[VX], r[VY]) = (q.x, q.y, v.x, v.y);
+            r
+        }));
+        s.pressure.clear();
+        s.pressure.resize(count, 0.0);
+        s.slot_of.iter_mut().for_each(|x| *x = u32::MAX);
+        for (a, &i) in order.iter().enumerate() {
+            s.slot_of[i as usize] = a as u32;
+        }
         count
     }
 
@@ -1004,11 +1038,10 @@ impl SphController {
     fn integrate(&mut self, obs: &Observation<'_>, out: &mut [Command], point_side: bool) {
         let p = self.params;
         let dt = p.period;
-        for (i, out_i) in out.iter_mut().enumerate() {
-            let (sn, cs) = self.sc[i];
+        for i in 0..self.n {
             let slot = self.s.slot_of[i];
             if slot == u32::MAX {
-                *out_i = p.drive.command_sin_cos(sn, cs, Vector::zeros());
+                // Inactive: `observe` zeroed its velocity, so it is commanded to stand still.
                 self.terms[i] = ForceTerms::default();
                 continue;
             }
@@ -1026,8 +1059,7 @@ impl SphController {
                 repulsion: Vector::new(self.s.f[a][2], self.s.f[a][3]) * p.k_rep,
                 position: (obs.targets.get(i) - q) * p.k_p - damped * p.k_d,
                 obstacle: if point_side {
-                    let [fx, fy] = self.s.fo[a];
-                    self.obstacle_gain(fx, fy)
+                    self.obstacle_gain(self.s.fox[a], self.s.foy[a])
                 } else if p.detector.enabled {
                     self.obstacle_force(q, self.d_goal[i])
                 } else {
@@ -1044,8 +1076,13 @@ impl SphController {
             }
             self.vel[i] = v;
             self.terms[i] = terms;
+        }
+        // The conversion in a loop of its own: it depends on nothing above but `vel`, so its
+        // divisions pipeline across robots.
+        for (((out_i, &(sn, cs)), &v), det) in out.iter_mut().zip(&self.sc).zip(&self.vel).zip(&mut self.det)
+        {
             let cmd = p.drive.command_sin_cos(sn, cs, v);
-            self.det[i].prev_cmd = match p.detector.command {
+            det.prev_cmd = match p.detector.command {
                 DetectorCommand::Saturated => v,
                 DetectorCommand::Achieved => cmd.velocity,
             };
