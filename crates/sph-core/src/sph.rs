@@ -424,11 +424,13 @@ struct Scratch {
     // Force accumulators per slot: f_sph (x, y), then the unscaled f_rep (x, y).
     f: Vec<[Real; 4]>,
     // Pair list: each unordered neighbour pair once, as (a, j) with a < j in slot order;
-    // the pairs of slot a are pr_start[a]..pr_start[a + 1]. 8 bytes a pair (j and W), so the
-    // list stays in cache at large N; offsets are recomputed from the positions. `pr` is a
-    // fixed buffer whose length is a high-water mark.
+    // the pairs of slot a are pr_start[a]..pr_start[a + 1]. 8 bytes a pair (j in `pj`, W in
+    // `pw`: two plain arrays, so the kernel loop vectorises without shuffles), so the list
+    // stays in cache at large N; offsets are recomputed from the positions. `pj` and `pw` are
+    // fixed buffers whose length is a high-water mark.
     pr_start: Vec<u32>,
-    pr: Vec<(u32, Real)>,
+    pj: Vec<u32>,
+    pw: Vec<Real>,
     // W / max(r², r_min²) of each pair (the repulsion factor of eq. 6), beside `pr`: the
     // division runs once per pair in the vectorised kernel loop, not in the force pass.
     pr_rep: Vec<Real>,
@@ -662,12 +664,13 @@ impl SphController {
                 NeighborSearch::AllPairs => [(a as u32 + 1, count as u32), (0, 0)],
             };
             let total: usize = ranges.iter().map(|&(lo, hi)| hi.saturating_sub(lo) as usize).sum();
-            if s.pr.len() < used + total {
-                let want = (used + total).max(2 * s.pr.len());
-                s.pr.resize(want, (0, 0.0));
+            if s.pj.len() < used + total {
+                let want = (used + total).max(2 * s.pj.len());
+                s.pj.resize(want, 0);
+                s.pw.resize(want, 0.0);
             }
-            // A local slice of exactly the candidate count: no reloads, one bounds check.
-            let out = &mut s.pr[used..used + total];
+            // Local slices of exactly the candidate count: no reloads, one bounds check.
+            let (oj, ow) = (&mut s.pj[used..used + total], &mut s.pw[used..used + total]);
             let mut kept = 0usize;
             for (lo, hi) in ranges {
                 let (lo, hi) = (lo as usize, hi as usize);
@@ -680,7 +683,8 @@ impl SphController {
                     let dx = pa.x - x;
                     let dy = pa.y - y;
                     let r2 = dx * dx + dy * dy;
-                    out[kept] = ((lo + t) as u32, r2);
+                    oj[kept] = (lo + t) as u32;
+                    ow[kept] = r2;
                     kept += usize::from(r2 <= k.cutoff2);
                 }
             }
@@ -692,9 +696,9 @@ impl SphController {
         let (alpha, c) = (k.alpha, -k.inv_h2);
         let rmin2 = self.params.r_min_rep * self.params.r_min_rep;
         if s.pr_rep.len() < used {
-            s.pr_rep.resize(s.pr.len().max(used), 0.0);
+            s.pr_rep.resize(s.pj.len().max(used), 0.0);
         }
-        for ((_, w), q) in s.pr[..used].iter_mut().zip(&mut s.pr_rep[..used]) {
+        for (w, q) in s.pw[..used].iter_mut().zip(&mut s.pr_rep[..used]) {
             let r2 = *w;
             *w = alpha * fast_exp_neg(r2 * c);
             *q = *w / if r2 > rmin2 { r2 } else { rmin2 };
@@ -705,7 +709,7 @@ impl SphController {
         for a in 0..count {
             let (b, e) = (s.pr_start[a] as usize, s.pr_start[a + 1] as usize);
             let mut acc = 0.0;
-            for &(j, w) in &s.pr[b..e] {
+            for (&j, &w) in s.pj[b..e].iter().zip(&s.pw[b..e]) {
                 acc += w;
                 rho[j as usize] += m * w;
             }
@@ -732,7 +736,7 @@ impl SphController {
             let ra = &rec[a];
             let (xa, ya, vxa, vya, cj) = (ra[X], ra[Y], ra[VX], ra[VY], ra[MR]);
             let mut acc = [0.0; 4];
-            for &(j, w) in &s.pr[b..e] {
+            for (&j, &w) in s.pj[b..e].iter().zip(&s.pw[b..e]) {
                 let j = j as usize;
                 let rj = &rec[j];
                 // ∇_a W_aj = c_grad w (q_a − q_j);  ∇_j W_ja = −∇_a W_aj.
@@ -783,7 +787,7 @@ impl SphController {
             let ra = &rec[a];
             let (xa, ya, axx, axy, ayy) = (ra[X], ra[Y], ra[SXX], ra[SXY], ra[SYY]);
             let mut acc = [0.0; 4];
-            for (&(j, w), &cr) in s.pr[b..e].iter().zip(&s.pr_rep[b..e]) {
+            for ((&j, &w), &cr) in s.pj[b..e].iter().zip(&s.pw[b..e]).zip(&s.pr_rep[b..e]) {
                 let j = j as usize;
                 let rj = &rec[j];
                 let (dx, dy) = (xa - rj[X], ya - rj[Y]);
