@@ -415,7 +415,8 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
         apply_overrides(&mut s, &args.model)?;
         fields.push(label.clone());
         for &k in &controllers {
-            specs.push((label.clone(), s.clone(), ControllerSpec::for_scenario(k, &s, name)?));
+            let spec = ControllerSpec::for_scenario(k, &s, name)?.for_profile(&s, &profile)?;
+            specs.push((label.clone(), s.clone(), spec));
         }
     }
     let plan = Plan { specs, profile, trials: args.trials, seed: args.seed };
@@ -470,7 +471,7 @@ pub fn run_run(args: &RunArgs) -> Result<()> {
     let profile_name =
         args.model.profile.as_deref().map(parse_profile).transpose()?.unwrap_or(s.robots.profile);
     let profile = profile_for(&args.model, profile_name);
-    let spec = ControllerSpec::for_scenario(kind, &s, &args.scenario)?;
+    let spec = ControllerSpec::for_scenario(kind, &s, &args.scenario)?.for_profile(&s, &profile)?;
     let plan = Plan { specs: vec![(label.clone(), s, spec)], profile, trials: args.trials, seed: args.seed };
     let (config, rows, secs) = plan.run("run", args.json.as_deref(), args.resume, args.model.threads)?;
     let heading = format!(

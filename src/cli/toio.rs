@@ -106,102 +106,12 @@ pub fn run(args: ToioArgs) -> Result<()> {
     }
 }
 
-/// Applying the link rule ([`sph_toio::link_rule`], where it is derived and measured) to a
-/// controller: the SPH detector's ζ and I_thr from the link, except where the scenario sets
-/// them.
+/// The link's timing constants and the compensation fit ([`sph_toio::link_rule`], where the
+/// rule is derived and measured); the detector tolerance it sets is
+/// [`sph_core::detector::link_tolerance`], applied by
+/// [`sph_sim::ControllerSpec::apply_link_rule`].
 pub(crate) mod link_rule {
-    use sph_core::registry::ControllerParams;
-    use sph_sim::{ControllerSpec, Scenario};
     pub use sph_toio::link_rule::*;
-
-    /// Where the detector's values came from.
-    #[derive(Debug, Clone, Copy, PartialEq)]
-    pub struct DetectorSource {
-        /// ζ in use.
-        pub zeta: f32,
-        /// I_thr in use.
-        pub threshold: f32,
-        /// ζ from the rule (else the scenario set it).
-        pub zeta_from_rule: bool,
-        /// I_thr from the rule (else the scenario set it).
-        pub threshold_from_rule: bool,
-    }
-
-    impl DetectorSource {
-        /// For the results file's `config`.
-        pub fn json(&self) -> serde_json::Value {
-            let from = |rule: bool| if rule { "link rule" } else { "scenario" };
-            serde_json::json!({
-                "zeta": self.zeta,
-                "threshold": self.threshold,
-                "zeta_from": from(self.zeta_from_rule),
-                "threshold_from": from(self.threshold_from_rule),
-            })
-        }
-    }
-
-    impl core::fmt::Display for DetectorSource {
-        fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-            let from = |rule: bool| if rule { "" } else { " (scenario)" };
-            write!(
-                f,
-                "ζ {:.2}{}, I_thr {}{}",
-                self.zeta,
-                from(self.zeta_from_rule),
-                self.threshold,
-                from(self.threshold_from_rule)
-            )
-        }
-    }
-
-    /// The number `scenario` sets for `detector.<key>` of `controller`, if any.
-    fn detector_value(scenario: &Scenario, controller: &str, key: &str) -> Option<f64> {
-        let v = scenario.controller_overrides(controller)?.get("detector")?.as_table()?.get(key)?;
-        v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
-    }
-
-    /// Whether `scenario` sets `detector.<key>` of `controller` itself: it sets a value, and
-    /// not the one the built-in scenario of the same name ships (the real fields ship ζ 0.4,
-    /// I_thr 3 for the simulator's toio profile, which has no link rule; see
-    /// `scenarios/real_dense_pillar.toml`).
-    fn sets_detector(scenario: &Scenario, controller: &str, key: &str) -> bool {
-        let Some(v) = detector_value(scenario, controller, key) else { return false };
-        let shipped =
-            Scenario::builtin(&scenario.name).ok().and_then(|b| detector_value(&b, controller, key));
-        shipped != Some(v)
-    }
-
-    /// Set the detector of an SPH controller with the detector on by the rule, except for the
-    /// values the scenario sets itself (`detector.zeta`, `detector.threshold` under
-    /// `[controllers.<name>]`, key by key, other than a built-in's shipped values:
-    /// `sets_detector`). `None` for controllers without the detector.
-    pub fn apply_detector(
-        spec: &mut ControllerSpec,
-        scenario: &Scenario,
-        jitter_ms: f64,
-        compensation_ms: f64,
-    ) -> Option<DetectorSource> {
-        let ControllerParams::Sph(p) = &mut spec.params else { return None };
-        if !p.detector.enabled {
-            return None;
-        }
-        let name = spec.kind.name();
-        let (zeta_set, threshold_set) =
-            (sets_detector(scenario, name, "zeta"), sets_detector(scenario, name, "threshold"));
-        let period_ms = f64::from(p.period) * 1000.0;
-        if !zeta_set {
-            p.detector.zeta = zeta(jitter_ms, compensation_ms, period_ms);
-        }
-        if !threshold_set {
-            p.detector.threshold = THRESHOLD;
-        }
-        Some(DetectorSource {
-            zeta: p.detector.zeta,
-            threshold: p.detector.threshold,
-            zeta_from_rule: !zeta_set,
-            threshold_from_rule: !threshold_set,
-        })
-    }
 }
 
 mod run {
@@ -220,7 +130,8 @@ mod run {
     use sph_core::registry::ControllerKind;
     use sph_sim::scenario::BUILTIN_NAMES;
     use sph_sim::{
-        ControllerFactory as _, ControllerSpec, Results, RobotProfile, Row, Scenario, TrialRecord,
+        ControllerFactory as _, ControllerSpec, DetectorSource, Results, RobotProfile, Row, Scenario,
+        TrialRecord,
     };
     use sph_toio::bridge::{self, BridgeConfig, BridgeReport};
     use sph_toio::mat::{Mat, MatFrame, YAxis};
@@ -304,7 +215,7 @@ mod run {
         config: BridgeConfig,
         latency: LatencyParams,
         /// Where the SPH detector's ζ and I_thr came from (`None`: no detector).
-        detector: Option<link_rule::DetectorSource>,
+        detector: Option<DetectorSource>,
     }
 
     fn setup(a: &ToioRunArgs) -> Result<Setup> {
@@ -368,7 +279,7 @@ mod run {
             LatencyParams::OFF
         };
         let mut spec = ControllerSpec::for_scenario(kind, &scenario, &a.scenario)?;
-        let detector = link_rule::apply_detector(&mut spec, &scenario, jitter_ms, c_ms);
+        let detector = spec.apply_link_rule(&scenario, jitter_ms / 1000.0, c_ms / 1000.0)?;
         Ok(Setup { label, scenario, spec, frame, options, config, latency, detector })
     }
 
@@ -770,10 +681,9 @@ mod tests {
         (p["zeta"].as_f64().unwrap(), p["threshold"].as_f64().unwrap())
     }
 
-    /// `toio run` sets the compensation and the detector from the link (sph_toio::link_rule)
-    /// and records where they came from; the built-in real field's own ζ 0.4 (the simulator's)
-    /// does not stop the rule, even loaded from its file, but a scenario's own `detector.zeta`
-    /// wins over the rule while the rule still fills in the threshold.
+    /// `toio run` sets the compensation and the detector from the link (the link rule) and
+    /// records where they came from; a scenario's own `detector.zeta` wins over the rule
+    /// while the rule still fills in the threshold.
     #[test]
     fn the_link_rule_sets_compensation_and_detector_unless_the_scenario_does() {
         let short = ["--cubes", "2", "--time-limit", "0.3"];
@@ -793,22 +703,17 @@ mod tests {
         let (c, _) = run_config("real_dense_pillar", &fixed);
         assert!((detector_of(&c).0 - 0.6).abs() < 1e-6);
 
+        // A value of the user's own wins, key by key.
         let dir = std::env::temp_dir().join(format!("sph-toio-rule-scn-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        // The shipped file by path: its ζ 0.4 is the built-in's (the simulator's), the rule wins.
         let shipped = include_str!("../../scenarios/real_dense_pillar.toml");
-        let same = dir.join("pillar_same.toml");
-        std::fs::write(&same, shipped).unwrap();
-        let (c, _) = run_config(same.to_str().unwrap(), &worse);
-        assert!((detector_of(&c).0 - 0.709).abs() < 1e-3);
-        assert_eq!(c["detector_tolerance"]["zeta_from"], "link rule");
-        // A value of the user's own wins, key by key.
+        assert!(
+            !shipped.lines().any(|l| l.starts_with("[controllers.")),
+            "the real fields ship no detector values"
+        );
         let file = dir.join("pillar_zeta.toml");
-        let line = "[controllers.sph-obs]\ndetector = { zeta = 0.4, threshold = 3.0 }";
-        assert!(shipped.contains(line));
-        let text =
-            shipped.replacen(line, "[controllers.sph-obs]\ndetector = { zeta = 0.35, threshold = 3.0 }", 1);
-        std::fs::write(&file, text).unwrap();
+        std::fs::write(&file, format!("{shipped}\n[controllers.sph-obs]\ndetector = {{ zeta = 0.35 }}\n"))
+            .unwrap();
         let (c, _) = run_config(file.to_str().unwrap(), &worse);
         let (z, t) = detector_of(&c);
         assert!((z - 0.35).abs() < 1e-6 && t == 3.0, "{z} {t}");
@@ -820,19 +725,18 @@ mod tests {
     /// Worse links than Table II's: 80 ms ± 40 ms (the tolerance's case) and 50 ms ± 0 (the
     /// compensation's: ζ stays at 0.4 there). With the link rule sph-obs reaches the goal on the
     /// Dense pillar (seeds 15 and 8); with the settings before the rule (L_c = 2L + 17, 177
-    /// and 117 ms, ζ 0.4 fixed by the scenario, here a copy of the field under another name)
+    /// and 117 ms, ζ 0.4 fixed by the scenario, here a copy of the field that sets it)
     /// it does not in the same time and records several times the points (the cascade of
     /// false detections).
     #[test]
     fn worse_links_succeed_with_the_link_rule() {
         let dir = std::env::temp_dir().join(format!("sph-toio-rule-old-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        // The shipped field under another name: its ζ 0.4, I_thr 3 are then the scenario's own.
+        // The shipped field with the fixed ζ 0.4, I_thr 3 of before the rule, as its own values.
         let file = dir.join("pillar_old.toml");
         let shipped = include_str!("../../scenarios/real_dense_pillar.toml");
-        assert!(shipped.contains("name = \"real_dense_pillar\""));
-        std::fs::write(&file, shipped.replacen("name = \"real_dense_pillar\"", "name = \"pillar_old\"", 1))
-            .unwrap();
+        let fixed = "[controllers.sph-obs]\ndetector = { zeta = 0.4, threshold = 3.0 }\n";
+        std::fs::write(&file, format!("{shipped}\n{fixed}")).unwrap();
         for (seed, latency, jitter, old_ms) in [("15", "80", "40", "177"), ("8", "50", "0", "117")] {
             let link = ["--seed", seed, "--latency-ms", latency, "--jitter-ms", jitter];
             let (_, row) = run_config("real_dense_pillar", &link);

@@ -197,12 +197,20 @@ fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<(Arc<Scenario>, String, Stri
     Ok((s.scenario, s.label, s.origin))
 }
 
-/// A controller name (built with the scenario's `[controllers.<name>]` overrides, as the
-/// command line does) or a Controller instance (its kind and parameters, rebuilt fresh).
-fn controller_arg(obj: &Bound<'_, PyAny>, scenario: &Scenario, origin: &str) -> PyResult<ControllerSpec> {
+/// A controller name (built with the scenario's `[controllers.<name>]` overrides and, under a
+/// latency-compensated `profile`, the link rule's detector tolerance, as the command line
+/// does) or a Controller instance (its kind and parameters as given, rebuilt fresh).
+fn controller_arg(
+    obj: &Bound<'_, PyAny>,
+    scenario: &Scenario,
+    origin: &str,
+    profile: &RobotProfile,
+) -> PyResult<ControllerSpec> {
     if let Ok(name) = obj.extract::<String>() {
         let kind: ControllerKind = parse_kind(&name)?;
-        return ControllerSpec::for_scenario(kind, scenario, origin).map_err(sim_err);
+        return ControllerSpec::for_scenario(kind, scenario, origin)
+            .and_then(|spec| spec.for_profile(scenario, profile))
+            .map_err(sim_err);
     }
     if let Ok(c) = obj.cast::<PyController>() {
         let c = c.borrow();
@@ -480,8 +488,9 @@ impl PyTrials {
 /// the results do not depend on the thread count.
 ///
 /// scenario: a Scenario or a name/path for load_scenario. controller: a name (built with the
-/// scenario's `[controllers.<name>]` overrides, like the command line) or a Controller (its kind
-/// and parameters, without scenario overrides). profile: "ideal" or "toio".
+/// scenario's `[controllers.<name>]` overrides and, under the toio profile, the link rule's
+/// detector tolerance, like the command line) or a Controller (its kind and parameters as
+/// given). profile: "ideal" or "toio".
 /// record_trajectory keeps every robot's path in the records (for plotting). threads: worker
 /// threads (default: all cores). The GIL is released while the trials run.
 ///
@@ -520,8 +529,8 @@ pub fn run_trials(
         let s = scenario_obj.get();
         (s.scenario.clone(), s.label.clone(), s.origin.clone())
     };
-    let spec = controller_arg(controller, &s, &origin)?;
     let profile = profile_arg(profile)?;
+    let spec = controller_arg(controller, &s, &origin, &profile)?;
     let opts = BatchOptions { trials, base_seed: seed.0, profile, record_trajectory };
     let config = serde_json::json!({ "command": "python run_trials" });
     let scenario_ref: &Scenario = &s;
@@ -556,7 +565,8 @@ type SimState = Trial<Box<dyn Controller>>;
 /// One trial in the simulator, a control cycle at a time.
 ///
 /// Simulation(scenario, controller, *, seed=0, profile="ideal"): scenario is a Scenario or a
-/// name/path; controller a name (with the scenario's overrides) or a Controller (rebuilt from
+/// name/path; controller a name (with the scenario's overrides and, under the toio profile, the
+/// link rule's detector tolerance) or a Controller (rebuilt from
 /// its kind and parameters with this seed). The robots are placed from `seed` as trial `seed`
 /// of run_trials places them, and running to the end gives the same record.
 #[pyclass(name = "Simulation", module = "sph_swarm")]
@@ -590,8 +600,8 @@ impl PySimulation {
             Err(_) => Py::new(py, load_scenario(scenario)?)?,
         };
         let (s, _, origin) = scenario_arg(scenario_obj.bind(py).as_any())?;
-        let spec = controller_arg(controller, &s, &origin)?;
         let profile = profile_arg(profile)?;
+        let spec = controller_arg(controller, &s, &origin, &profile)?;
         let ctrl = spec.build(s.robots.count, seed.0).map_err(sim_err)?;
         let controller_name = ctrl.name();
         // The trajectory is always kept: `trajectory` and `record()` return it.

@@ -51,7 +51,7 @@ pub mod trial;
 pub mod world;
 
 pub use batch::{BatchOptions, Checkpoint, Job, Results, Row, run_batch, write_atomic};
-pub use controllers::{ControllerFactory, ControllerSpec};
+pub use controllers::{ControllerFactory, ControllerSpec, DetectorSource};
 pub use error::SimError;
 pub use profile::{ProfileName, RobotProfile};
 pub use scenario::{Obstacle, Scenario};

@@ -17,6 +17,12 @@
 //! controller is treated alike. A scenario's `[robots]` table may override `compensate` and
 //! `nominal_latency` ([`crate::scenario::Robots`]).
 //!
+//! Detector tolerance: a compensated trial's SPH detector gets the link rule's ζ and I_thr
+//! ([`sph_core::detector::link_tolerance`] with the nominal latency as horizon and no jitter)
+//! when its spec goes through [`crate::ControllerSpec::for_profile`], as the command line and
+//! the Python module do: ζ 0.4, I_thr 3 at the toio profile's 150 ms, the values the Table II
+//! link gets on cubes (`docs/extensions.md` has the toio-profile table before and after).
+//!
 //! Why alike here, when `sph-swarm toio run` leaves rvo and bound uncompensated on its 77 ms
 //! virtual link: at the toio profile's 150 ms every controller needs the compensator.
 //! Measured (`sph-swarm table --profile toio`, 50 trials, Entry / Dense pillar / Real dense

@@ -11,8 +11,9 @@
 //! - [`mat`] and [`speed`] (`no_std`): named mats, mat units ↔ metres and headings, motor
 //!   speed units ↔ m/s, and the clamped wheel-speed → motor-command conversion.
 //! - [`failsafe`] (`no_std`): which cubes may be driven, and when to stop one.
-//! - [`link_rule`] (`no_std`): the compensation latency and detector tolerance `sph-swarm toio
-//!   run` derives from a link's latency and jitter, with its measurement.
+//! - [`link_rule`] (`no_std`): the compensation latency `sph-swarm toio run` derives from a
+//!   link's latency and jitter, and the measurement of that and of the detector tolerance
+//!   (`sph_core::detector::link_tolerance`) that goes with it.
 //! - [`link`] (feature `std`): the [`link::CubeLink`] trait, write pacing and
 //!   [`link::stop_all`]; [`fake`] is an in-memory cube for tests.
 //! - `ble` (feature `ble`): btleplug 0.13 (BlueZ over D-Bus on Linux) behind

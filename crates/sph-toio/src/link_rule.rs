@@ -1,7 +1,11 @@
 //! The link rule: the latency compensation and the detector tolerance that `sph-swarm toio
 //! run` derives from the link's one-way latency L and jitter J (uniform ±J, in ms: the
 //! virtual link's `--latency-ms`/`--jitter-ms`, or a real link's measured values) and the
-//! control period Δt (100 ms). `no_std`, no dependencies.
+//! control period Δt (100 ms). This module holds the toio link's timing ([`compensation_ms`],
+//! `no_std`, no dependencies) and the derivation and measurement of both halves; the detector
+//! tolerance itself is `sph_core::detector::link_tolerance`, which the simulator applies too
+//! (`sph_sim::ControllerSpec::for_profile`: at the toio profile's 150 ms compensation it gives
+//! ζ 0.4, I_thr 3).
 //!
 //! ## Compensation
 //!
@@ -31,7 +35,7 @@
 //! ## Detector tolerance
 //!
 //! ζ of eq. 12 for the SPH controllers with the detector (dimensionless, a fraction of
-//! V_max), and the threshold I_thr:
+//! V_max), and the threshold I_thr (`sph_core::detector::link_tolerance`, in seconds):
 //!
 //! `ζ = clamp(0.2 + J/Δt + 0.2 · max(0, L_c − Δt)/Δt, 0.4, 0.8)`, `I_thr = 3`.
 //!
@@ -43,18 +47,16 @@
 //! measured: ζ = max(0.4, 0.3 + J/(2Δt)) left 80 ± 40 at 19/20 and 16/20, and 80 ± 20 at
 //! 16/20 and 14/20. The floor 0.4 with I_thr 3 is what a compensated link needs even without
 //! jitter (50 ms ± 0 with ζ 0.3: 13/20 and 10/20; with 0.4: 20/20 and 18/20) and is the
-//! rule's value at the Table II link, which the real fields set by hand
-//! (`scenarios/real_dense_pillar.toml` has that measurement). The cap keeps a stall detectable
+//! rule's value at the Table II link (`scenarios/real_dense_pillar.toml` has the measurement
+//! that found it). The cap keeps a stall detectable
 //! (a stalled robot's gap is at most 1); a stall is detected after I_thr/(1 − ζ) cycles: 5
 //! at ζ 0.4, 10 at 0.7. Raising I_thr instead (4 with ζ 0.5) did as well on the Dense pillar
 //! but lost trials in the Pocket maze at 30 ± 20 (18/20), which needs its detections.
 //!
 //! A scenario that sets `detector.zeta` or `detector.threshold` in its
-//! `[controllers.<name>]` table keeps that value, key by key (the CLI fills in only what it
-//! leaves out), except the values a built-in scenario of the same name ships: the real
-//! fields ship ζ 0.4, I_thr 3 for the simulator's toio profile (`sph-swarm run`, Python),
-//! which has no link rule, and `toio run` replaces them by the rule. `--compensate-ms`
-//! overrides L_c, and ζ follows it.
+//! `[controllers.<name>]` table keeps that value, key by key (the rule fills in only what it
+//! leaves out; the built-in fields set neither). `--compensate-ms` overrides L_c, and ζ
+//! follows it.
 //!
 //! ## Measurement
 //!
@@ -99,23 +101,9 @@
 pub const DEFAULT_LATENCY_MS: f64 = 30.0;
 /// The Table II link's jitter, ms (`toio run --jitter-ms` default).
 pub const DEFAULT_JITTER_MS: f64 = 20.0;
-/// The detector threshold I_thr under the link rule (dimensionless).
-pub const THRESHOLD: f32 = 3.0;
-/// Smallest and largest ζ the rule gives (dimensionless, fraction of V_max).
-pub const ZETA_RANGE: (f32, f32) = (0.4, 0.8);
-
 /// The compensator's nominal latency L_c, ms, for a link of one-way `latency_ms` ± `jitter_ms`
 /// (both ms): `2L + 17 − 0.55 (L − 30) + 0.25 (J − 20)`.
 pub fn compensation_ms(latency_ms: f64, jitter_ms: f64) -> f64 {
     2.0 * latency_ms + 17.0 - 0.55 * (latency_ms - DEFAULT_LATENCY_MS)
         + 0.25 * (jitter_ms - DEFAULT_JITTER_MS)
-}
-
-/// The detector tolerance ζ for a link with `jitter_ms` jitter (ms), compensated at
-/// `compensation_ms` (ms, 0 = off), at control period `period_ms` (ms, > 0):
-/// `clamp(0.2 + J/Δt + 0.2 · max(0, L_c − Δt)/Δt, 0.4, 0.8)`.
-pub fn zeta(jitter_ms: f64, compensation_ms: f64, period_ms: f64) -> f32 {
-    let beyond = (compensation_ms - period_ms).max(0.0);
-    let z = 0.2 + jitter_ms / period_ms + 0.2 * beyond / period_ms;
-    (z as f32).clamp(ZETA_RANGE.0, ZETA_RANGE.1)
 }

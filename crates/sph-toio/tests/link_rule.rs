@@ -1,6 +1,7 @@
-//! The link rule gives the values its documentation (`sph_toio::link_rule`) states.
+//! The link rule's compensation gives the values its documentation (`sph_toio::link_rule`)
+//! states (the detector half is tested in sph-core, `detector::link_tolerance`).
 
-use sph_toio::link_rule::{self, THRESHOLD, ZETA_RANGE, compensation_ms, zeta};
+use sph_toio::link_rule::{self, compensation_ms};
 
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() < 1e-9
@@ -27,29 +28,4 @@ fn compensation_is_the_documented_fit() {
     // Shorter than the old 2L + 17 at long latencies, where that over-predicted.
     assert!(compensation_ms(50.0, 0.0) < 2.0 * 50.0 + 17.0 - 15.0);
     assert!(compensation_ms(80.0, 40.0) < 2.0 * 80.0 + 17.0 - 20.0);
-}
-
-/// ζ = clamp(0.2 + J/Δt + 0.2 · max(0, L_c − Δt)/Δt, 0.4, 0.8), I_thr = 3.
-#[test]
-fn zeta_is_the_documented_rule() {
-    let at = |l: f64, j: f64| zeta(j, compensation_ms(l, j), 100.0);
-    assert_eq!(THRESHOLD, 3.0);
-    assert_eq!(ZETA_RANGE, (0.4, 0.8));
-    // The Table II link: the value the real fields used to set by hand.
-    assert_eq!(at(30.0, 20.0), 0.4);
-    // Without jitter the floor holds at every latency measured.
-    for l in [15.0, 30.0, 50.0, 80.0] {
-        assert_eq!(at(l, 0.0), 0.4, "{l} ± 0");
-    }
-    for (l, j, z) in
-        [(30.0, 30.0, 0.5), (30.0, 40.0, 0.6), (50.0, 30.0, 0.517), (80.0, 20.0, 0.499), (80.0, 40.0, 0.709)]
-    {
-        assert!((at(l, j) - z).abs() < 1e-6, "{l} ± {j}: ζ {} (expected {z})", at(l, j));
-    }
-    // Monotone in jitter and in the compensation horizon; capped.
-    assert!(zeta(30.0, 100.0, 100.0) > zeta(20.0, 100.0, 100.0));
-    assert!(zeta(30.0, 150.0, 100.0) > zeta(30.0, 100.0, 100.0));
-    assert_eq!(zeta(100.0, 300.0, 100.0), 0.8);
-    // In units of the period: the same link at a 50 ms period needs a larger tolerance.
-    assert!((zeta(30.0, 0.0, 50.0) - 0.8).abs() < 1e-6);
 }

@@ -201,13 +201,8 @@ fn table_ii_trial(field_name: &str, seed: u64, set_b: bool, time_limit: Option<f
     let mut spec =
         sph_sim::ControllerSpec::for_scenario(ControllerKind::SphObs, &scenario, field_name).expect("spec");
     let compensation_ms = link_rule::compensation_ms(30.0, 20.0);
-    let ControllerParams::Sph(p) = &mut spec.params else { panic!("not an SPH controller") };
-    if set_b {
-        p.detector.threshold = 2.0;
-        p.detector.zeta = 0.3;
-    } else {
-        p.detector.threshold = link_rule::THRESHOLD;
-        p.detector.zeta = link_rule::zeta(20.0, compensation_ms, 100.0);
+    if !set_b {
+        spec.apply_link_rule(&scenario, 0.020, compensation_ms / 1000.0).expect("link rule");
     }
     let c = spec.build(scenario.robots.count, seed).expect("controller");
     let params = LatencyParams { latency: (compensation_ms / 1000.0) as f32, motor_tau: 0.04, enabled: true };
@@ -219,24 +214,27 @@ fn table_ii_trial(field_name: &str, seed: u64, set_b: bool, time_limit: Option<f
 }
 
 /// Issue #5 (Table II through virtual cubes): with the link rule's detector tolerance at the
-/// Table II link (ζ = 0.4, I_thr = 3, what the real fields ship for the simulator) sph-obs
+/// Table II link (ζ = 0.4, I_thr = 3, also what the simulator's toio profile gets) sph-obs
 /// reaches the goal on seed 0, where set B's detector (ζ = 0.3, I_thr = 2) fails; over the
 /// same time set B records several times the points (false detections under the link's
 /// latency and jitter).
 #[test]
 fn table_ii_dense_pillar_needs_the_link_rule_detector() {
     let scenario = Scenario::builtin("real_dense_pillar").expect("scenario");
-    let ControllerParams::Sph(p) =
-        sph_sim::ControllerSpec::for_scenario(ControllerKind::SphObs, &scenario, "real_dense_pillar")
-            .expect("spec")
-            .params
-    else {
-        panic!("not an SPH controller")
+    let spec = |set_b: bool| {
+        let mut s =
+            sph_sim::ControllerSpec::for_scenario(ControllerKind::SphObs, &scenario, "real_dense_pillar")
+                .expect("spec");
+        if !set_b {
+            s.apply_link_rule(&scenario, 0.020, 0.077).expect("link rule");
+        }
+        let ControllerParams::Sph(p) = s.params else { panic!("not an SPH controller") };
+        (p.detector.zeta, p.detector.threshold)
     };
-    // The field ships the same values for the simulator's toio profile (sph-swarm run).
-    assert_eq!((p.detector.zeta, p.detector.threshold), (0.4, 3.0), "the scenario's override");
+    // The field ships set B; the rule gives ζ 0.4, I_thr 3 at this link.
+    assert_eq!(spec(true), (0.3, 2.0), "set B");
     assert_eq!(link_rule::compensation_ms(30.0, 20.0), 77.0);
-    assert_eq!((link_rule::zeta(20.0, 77.0, 100.0), link_rule::THRESHOLD), (0.4, 3.0));
+    assert_eq!(spec(false), (0.4, 3.0), "the link rule");
 
     let tuned = table_ii_trial("real_dense_pillar", 0, false, None);
     assert_eq!(tuned.outcome, Outcome::Success, "{} points", tuned.collision_points.len());
