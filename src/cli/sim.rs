@@ -40,11 +40,13 @@ pub struct ModelArgs {
     pub latency: Option<f32>,
     /// The latency the controllers' latency compensator is configured with, s (default: the
     /// profile's nominal latency, toio 0.15, or `--latency`). A value different from the
-    /// true latency studies a mis-configured deployment.
+    /// true latency studies a mis-configured deployment. Under compensation the SPH
+    /// detector's ζ and I_thr follow this horizon by the link rule (0.15 s: ζ 0.4, I_thr 3),
+    /// unless the scenario sets them.
     #[arg(long)]
     pub nominal_latency: Option<f32>,
     /// Drive the controllers from the measured poses: no latency compensation (the scenario's
-    /// `robots.compensate` is ignored).
+    /// `robots.compensate` is ignored), and the SPH detector keeps its own ζ and I_thr.
     #[arg(long)]
     pub no_compensation: bool,
     /// Override the physics substeps per 0.1 s control cycle.
