@@ -431,7 +431,7 @@ struct Scratch {
     pr_start: Vec<u32>,
     pj: Vec<u32>,
     pw: Vec<Real>,
-    // W / max(r², r_min²) of each pair (the repulsion factor of eq. 6), beside `pr`: the
+    // W / max(r², r_min²) of each pair (the repulsion factor of eq. 6), beside `pw`: the
     // division runs once per pair in the vectorised kernel loop, not in the force pass.
     pr_rep: Vec<Real>,
     // The active robots in index order (the slot order of `NeighborSearch::AllPairs`).
