@@ -205,8 +205,18 @@ def _cli() -> list[str]:
     return [exe]
 
 
-@pytest.mark.parametrize(("scenario", "controller"), [("dense_pillar", "sph-obs"), ("barricade", "bound")])
-def test_results_are_identical_to_the_cli(tmp_path: pathlib.Path, scenario: str, controller: str) -> None:
+@pytest.mark.parametrize(
+    ("scenario", "controller", "profile"),
+    [
+        ("dense_pillar", "sph-obs", "ideal"),
+        ("barricade", "bound", "ideal"),
+        # Under the compensated toio profile both apply the link rule's detector tolerance.
+        ("dense_pillar", "sph-obs", "toio"),
+    ],
+)
+def test_results_are_identical_to_the_cli(
+    tmp_path: pathlib.Path, scenario: str, controller: str, profile: str
+) -> None:
     out = tmp_path / "run.json"
     cmd = _cli() + [
         "run",
@@ -214,10 +224,15 @@ def test_results_are_identical_to_the_cli(tmp_path: pathlib.Path, scenario: str,
         "--controller", controller,
         "--trials", "3",
         "--seed", "7",
-        "--profile", "ideal",
+        "--profile", profile,
         "--json", str(out),
     ]  # fmt: skip
     subprocess.run(cmd, check=True, capture_output=True, timeout=600)
-    cli = json.loads(out.read_text())["rows"][0]
-    py = sph_swarm.run_trials(scenario, controller, trials=3, seed=7, profile="ideal").to_dict()
+    doc = json.loads(out.read_text())
+    cli = doc["rows"][0]
+    py = sph_swarm.run_trials(scenario, controller, trials=3, seed=7, profile=profile).to_dict()
     assert py == cli
+    if controller == "sph-obs":
+        detector = doc["config"]["jobs"][0]["params"]["sph"]["detector"]
+        want = (0.4, 3.0) if profile == "toio" else (0.3, 2.0)
+        assert (detector["zeta"], detector["threshold"]) == pytest.approx(want)
