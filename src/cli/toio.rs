@@ -106,14 +106,6 @@ pub fn run(args: ToioArgs) -> Result<()> {
     }
 }
 
-/// The link's timing constants and the compensation fit ([`sph_toio::link_rule`], where the
-/// rule is derived and measured); the detector tolerance it sets is
-/// [`sph_core::detector::link_tolerance`], applied by
-/// [`sph_sim::ControllerSpec::apply_link_rule`].
-pub(crate) mod link_rule {
-    pub use sph_toio::link_rule::*;
-}
-
 mod run {
     //! `toio run`: trials through the bridge, on real or virtual cubes.
 
@@ -137,7 +129,7 @@ mod run {
     use sph_toio::mat::{Mat, MatFrame, YAxis};
     use sph_toio::virtual_cube::{self, LinkModel, VirtualField, VirtualOptions};
 
-    use super::link_rule;
+    use sph_toio::link_rule;
 
     /// Arguments of `toio run`.
     #[derive(Debug, Clone, Args)]
@@ -623,31 +615,10 @@ mod tests {
     /// off for bound, and `--compensate-ms` overrides it; the results file says which.
     #[test]
     fn compensation_defaults_per_controller() {
-        let dir = std::env::temp_dir().join(format!("sph-toio-comp-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let json = dir.join("r.json");
         let compensation = |controller: &str, extra: &[&str]| {
-            let mut argv = vec![
-                "toio",
-                "run",
-                "--scenario",
-                "real_dense_pillar",
-                "--controller",
-                controller,
-                "--virtual",
-                "--cubes",
-                "2",
-                "--time-limit",
-                "0.5",
-                "--json",
-                json.to_str().unwrap(),
-            ];
-            argv.extend_from_slice(extra);
-            let ToioCmd::Run(a) = Cli::try_parse_from(argv).unwrap().toio.cmd else { unreachable!() };
-            run::run(&a).unwrap();
-            let doc: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-            let c = &doc["config"]["latency_compensation"];
+            let short = [&["--cubes", "2", "--time-limit", "0.5"], extra].concat();
+            let (config, _) = run_config("real_dense_pillar", controller, &short);
+            let c = &config["latency_compensation"];
             (c["enabled"].as_bool().unwrap(), c["latency"].as_f64().unwrap())
         };
         let (on, l) = compensation("sph-obs", &[]);
@@ -656,17 +627,17 @@ mod tests {
         assert!(!compensation("rvo", &[]).0);
         assert!(compensation("bound", &["--compensate-ms", "77"]).0);
         assert!(!compensation("sph-obs", &["--compensate-ms", "0"]).0);
-        std::fs::remove_dir_all(&dir).ok();
     }
 
-    /// A short virtual run's results JSON (`config`), with `extra` options.
-    fn run_config(scenario: &str, extra: &[&str]) -> (serde_json::Value, sph_sim::Row) {
+    /// A short virtual run of `controller`: the results JSON's `config` and its row, with
+    /// `extra` options.
+    fn run_config(scenario: &str, controller: &str, extra: &[&str]) -> (serde_json::Value, sph_sim::Row) {
         static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
         let k = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let dir = std::env::temp_dir().join(format!("sph-toio-rule-{}-{k}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let json = dir.join("r.json");
-        let mut argv = vec!["toio", "run", "--scenario", scenario, "--controller", "sph-obs", "--virtual"];
+        let mut argv = vec!["toio", "run", "--scenario", scenario, "--controller", controller, "--virtual"];
         argv.extend_from_slice(extra);
         argv.extend_from_slice(&["--json", json.to_str().unwrap()]);
         let ToioCmd::Run(a) = Cli::try_parse_from(argv).unwrap().toio.cmd else { unreachable!() };
@@ -674,6 +645,19 @@ mod tests {
         let doc: sph_sim::Results = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
         std::fs::remove_dir_all(&dir).ok();
         (doc.config, doc.rows.into_iter().next().unwrap())
+    }
+
+    /// The shipped real Dense pillar with `table` (TOML) appended, written as `dir/name`.
+    fn pillar_with(dir: &std::path::Path, name: &str, table: &str) -> std::path::PathBuf {
+        let shipped = include_str!("../../scenarios/real_dense_pillar.toml");
+        assert!(
+            !shipped.lines().any(|l| l.starts_with("[controllers.")),
+            "the real fields ship no detector values"
+        );
+        std::fs::create_dir_all(dir).unwrap();
+        let file = dir.join(name);
+        std::fs::write(&file, format!("{shipped}\n{table}")).unwrap();
+        file
     }
 
     fn detector_of(config: &serde_json::Value) -> (f64, f64) {
@@ -687,34 +671,27 @@ mod tests {
     #[test]
     fn the_link_rule_sets_compensation_and_detector_unless_the_scenario_does() {
         let short = ["--cubes", "2", "--time-limit", "0.3"];
-        let (c, _) = run_config("real_dense_pillar", &short);
+        let (c, _) = run_config("real_dense_pillar", "sph-obs", &short);
         assert!((c["latency_compensation"]["latency"].as_f64().unwrap() - 0.077).abs() < 1e-6);
         assert_eq!(c["detector_tolerance"]["zeta_from"], "link rule");
         let (z, t) = detector_of(&c);
         assert!((z - 0.4).abs() < 1e-6 && t == 3.0, "{z} {t}");
 
         let worse = [&short[..], &["--latency-ms", "80", "--jitter-ms", "40"]].concat();
-        let (c, _) = run_config("real_dense_pillar", &worse);
+        let (c, _) = run_config("real_dense_pillar", "sph-obs", &worse);
         assert!((c["latency_compensation"]["latency"].as_f64().unwrap() - 0.1545).abs() < 1e-6);
         let (z, t) = detector_of(&c);
         assert!((z - 0.709).abs() < 1e-3 && t == 3.0, "{z} {t}");
         // --compensate-ms overrides L_c, and ζ follows it.
         let fixed = [&worse[..], &["--compensate-ms", "100"]].concat();
-        let (c, _) = run_config("real_dense_pillar", &fixed);
+        let (c, _) = run_config("real_dense_pillar", "sph-obs", &fixed);
         assert!((detector_of(&c).0 - 0.6).abs() < 1e-6);
 
         // A value of the user's own wins, key by key.
         let dir = std::env::temp_dir().join(format!("sph-toio-rule-scn-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let shipped = include_str!("../../scenarios/real_dense_pillar.toml");
-        assert!(
-            !shipped.lines().any(|l| l.starts_with("[controllers.")),
-            "the real fields ship no detector values"
-        );
-        let file = dir.join("pillar_zeta.toml");
-        std::fs::write(&file, format!("{shipped}\n[controllers.sph-obs]\ndetector = {{ zeta = 0.35 }}\n"))
-            .unwrap();
-        let (c, _) = run_config(file.to_str().unwrap(), &worse);
+        let file =
+            pillar_with(&dir, "pillar_zeta.toml", "[controllers.sph-obs]\ndetector = { zeta = 0.35 }\n");
+        let (c, _) = run_config(file.to_str().unwrap(), "sph-obs", &worse);
         let (z, t) = detector_of(&c);
         assert!((z - 0.35).abs() < 1e-6 && t == 3.0, "{z} {t}");
         assert_eq!(c["detector_tolerance"]["zeta_from"], "scenario");
@@ -731,15 +708,12 @@ mod tests {
     #[test]
     fn worse_links_succeed_with_the_link_rule() {
         let dir = std::env::temp_dir().join(format!("sph-toio-rule-old-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
         // The shipped field with the fixed ζ 0.4, I_thr 3 of before the rule, as its own values.
-        let file = dir.join("pillar_old.toml");
-        let shipped = include_str!("../../scenarios/real_dense_pillar.toml");
         let fixed = "[controllers.sph-obs]\ndetector = { zeta = 0.4, threshold = 3.0 }\n";
-        std::fs::write(&file, format!("{shipped}\n{fixed}")).unwrap();
+        let file = pillar_with(&dir, "pillar_old.toml", fixed);
         for (seed, latency, jitter, old_ms) in [("15", "80", "40", "177"), ("8", "50", "0", "117")] {
             let link = ["--seed", seed, "--latency-ms", latency, "--jitter-ms", jitter];
-            let (_, row) = run_config("real_dense_pillar", &link);
+            let (_, row) = run_config("real_dense_pillar", "sph-obs", &link);
             let rec = &row.records[0];
             assert!(rec.success, "{latency} ± {jitter}: {} points", rec.collision_points.len());
             let t = rec.time_to_goal_s.unwrap();
@@ -747,7 +721,7 @@ mod tests {
 
             let limit = format!("{t}");
             let old = [&link[..], &["--compensate-ms", old_ms, "--time-limit", &limit]].concat();
-            let (_, before) = run_config(file.to_str().unwrap(), &old);
+            let (_, before) = run_config(file.to_str().unwrap(), "sph-obs", &old);
             let b = &before.records[0];
             assert!(!b.success, "{latency} ± {jitter}");
             assert!(

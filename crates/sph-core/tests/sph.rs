@@ -625,14 +625,7 @@ fn stagnation_records_a_point_where_a_still_robot_hovers() {
     // A robot held still 0.6 m from its target, with a collision point 0.1 m ahead of it (so
     // the obstacle term acts on it).
     for cycles in [3.0, 10.0, 25.0] {
-        let params = SphParams {
-            detector: DetectorParams {
-                threshold: 1.0e9,
-                stagnation: Some(StagnationParams { cycles, ..Default::default() }),
-                ..Default::default()
-            },
-            ..Default::default()
-        };
+        let params = stagnation_only(StagnationParams { cycles, ..Default::default() });
         let mut c = SphController::new(params, 1).unwrap();
         let wall = Vector::new(0.32, 0.2);
         c.add_collision_point(wall).unwrap();
@@ -642,6 +635,15 @@ fn stagnation_records_a_point_where_a_still_robot_hovers() {
         assert_eq!(hit, Some(cycles as u32), "cycles = {cycles}");
         let q = c.effective_centres()[0];
         assert_eq!(c.collision_points(), &[wall, q]);
+    }
+}
+
+/// The default parameters with the gap detector out of reach (I_thr 10⁹), so that only the
+/// stagnation detector `st` can record a point.
+fn stagnation_only(st: StagnationParams) -> SphParams {
+    SphParams {
+        detector: DetectorParams { threshold: 1.0e9, stagnation: Some(st), ..Default::default() },
+        ..Default::default()
     }
 }
 
@@ -661,14 +663,7 @@ fn stagnation_records_nothing_where_no_obstacle_term_acts() {
     // The same still robot in free space (held by, say, its neighbours): no phantom obstacle
     // with `near_points_only` (the default); a point after `cycles` without it.
     for (near_points_only, want) in [(true, None), (false, Some(10))] {
-        let params = SphParams {
-            detector: DetectorParams {
-                threshold: 1.0e9,
-                stagnation: Some(StagnationParams { near_points_only, ..Default::default() }),
-                ..Default::default()
-            },
-            ..Default::default()
-        };
+        let params = stagnation_only(StagnationParams { near_points_only, ..Default::default() });
         let mut c = SphController::new(params, 1).unwrap();
         let robots = [RobotObservation::new(Vector::new(0.2, 0.2), 0.3)];
         let obs = Observation::new(&robots, Targets::Single(Vector::new(0.8, 0.2)));
@@ -683,14 +678,7 @@ fn stagnation_records_nothing_where_no_obstacle_term_acts() {
 
 #[test]
 fn stagnation_is_silent_near_the_goal_and_for_moving_robots() {
-    let params = SphParams {
-        detector: DetectorParams {
-            threshold: 1.0e9,
-            stagnation: Some(StagnationParams::default()),
-            ..Default::default()
-        },
-        ..Default::default()
-    };
+    let params = stagnation_only(StagnationParams::default());
     let free = params.detector.stagnation.unwrap().free_radius;
     // Still, but inside the free radius of its target: the goal state.
     let mut c = SphController::new(params, 1).unwrap();
