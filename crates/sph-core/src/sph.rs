@@ -497,36 +497,24 @@ const LANES: usize = 4;
 /// Below this many collision points the obstacle term scans them all; above, a grid is used.
 const POINT_GRID_THRESHOLD: usize = 48;
 
-/// The factor c of one collision point's term `c (q_i − c_k)` in eq. 13 at squared distance
-/// `r2`, or `None` for a point outside the support, on the robot, or beyond the goal horizon
-/// (`far2` = reach², faded over the last δ: `inv_delta` = 1/δ, 0 without a horizon).
+/// Whether a collision point at squared distance `r2` acts on a robot whose goal horizon
+/// reaches `reach` (∞ without a horizon): inside the support, not on the robot, and nearer than
+/// the reach.
 #[inline(always)]
-fn point_factor(k: &Kernel, r2: Real, rmin2: Real, far2: Real, reach: Real, inv_delta: Real) -> Option<Real> {
-    // Most candidates are outside the support or the horizon: a cheap test first.
-    if !(r2 >= 1e-12 && r2 <= k.cutoff2 && r2 < far2) {
-        return None;
-    }
-    let mut w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
-    if inv_delta > 0.0 {
-        let fade = (reach - sqrt(r2)) * inv_delta;
-        if fade < 1.0 {
-            w *= fade;
-        }
-    }
-    Some(w / if r2 > rmin2 { r2 } else { rmin2 })
+fn point_acts(k: &Kernel, r2: Real, reach: Real) -> bool {
+    r2 >= 1e-12 && r2 <= k.cutoff2 && r2 < reach * reach
 }
 
-/// [`point_factor`] without a branch: the factor, or exactly 0 where `point_factor` gives
-/// `None`. Every operation runs on every candidate, so loops over it vectorise; `reach` is
-/// infinite without a goal horizon (then `inv_delta` = 0 and nothing fades).
+/// The factor c of one collision point's term `c (q_i − c_k)` in eq. 13 at squared distance
+/// `r2`, for a point that acts ([`point_acts`]): the kernel, faded over the last δ of the
+/// horizon (`inv_delta` = 1/δ, 0 without a horizon), over max(r², r_min²). Branch-free, so
+/// loops over it vectorise.
 #[inline(always)]
-fn point_factor_masked(k: &Kernel, r2: Real, rmin2: Real, far2: Real, reach: Real, inv_delta: Real) -> Real {
-    let inside = r2 >= 1e-12 && r2 <= k.cutoff2 && r2 < far2;
+fn point_factor(k: &Kernel, r2: Real, rmin2: Real, reach: Real, inv_delta: Real) -> Real {
     let w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
     let fade = (reach - sqrt(r2)) * inv_delta;
     let w = if inv_delta > 0.0 && fade < 1.0 { w * fade } else { w };
-    let c = w / if r2 > rmin2 { r2 } else { rmin2 };
-    if inside { c } else { 0.0 }
+    w / if r2 > rmin2 { r2 } else { rmin2 }
 }
 
 impl SphController {
@@ -726,6 +714,8 @@ impl SphController {
         let f = self.params.options.stress.factor();
         let c_grad = -2.0 * self.kernel.inv_h2;
         let s = &mut self.s;
+        // Every entry is written below: resizing (not clearing) sets no memory in steady state.
+        s.pressure.resize(count, 0.0);
         Self::pressures(&self.params, &s.rho[..count], &mut s.pressure[..count]);
         s.l.clear();
         s.l.resize(count, [0.0; 4]);
@@ -817,12 +807,9 @@ impl SphController {
         let k = self.kernel_obs;
         let rmin2 = self.params.r_min_obs * self.params.r_min_obs;
         // Goal horizon: points beyond d_goal + δ are skipped, points in the band are faded.
-        let (far2, inv_delta, reach) = match self.params.goal_horizon {
-            Some(delta) => {
-                let reach = d_goal + delta;
-                (reach * reach, 1.0 / delta, reach)
-            }
-            None => (Real::INFINITY, 0.0, 0.0),
+        let (reach, inv_delta) = match self.params.goal_horizon {
+            Some(delta) => (d_goal + delta, 1.0 / delta),
+            None => (Real::INFINITY, 0.0),
         };
         let ranges = if self.point_grid_on {
             self.point_grid.candidate_ranges(&q)
@@ -837,7 +824,10 @@ impl SphController {
             }
             for (&cx, &cy) in ox[lo..hi].iter().zip(&oy[lo..hi]) {
                 let (dx, dy) = (q.x - cx, q.y - cy);
-                if let Some(c) = point_factor(&k, dx * dx + dy * dy, rmin2, far2, reach, inv_delta) {
+                let r2 = dx * dx + dy * dy;
+                // Most candidates are outside the support or the horizon: the cheap test first.
+                if point_acts(&k, r2, reach) {
+                    let c = point_factor(&k, r2, rmin2, reach, inv_delta);
                     fx += dx * c;
                     fy += dy * c;
                 }
@@ -898,9 +888,9 @@ impl SphController {
                 let (fx, fy) = (&mut s.fox[lo..hi], &mut s.foy[lo..hi]);
                 for t in 0..xs.len() {
                     let (dx, dy) = (xs[t] - cx, ys[t] - cy);
-                    let reach = dg[t] + delta;
-                    let c =
-                        point_factor_masked(&k, dx * dx + dy * dy, rmin2, reach * reach, reach, inv_delta);
+                    let (r2, reach) = (dx * dx + dy * dy, dg[t] + delta);
+                    let c = point_factor(&k, r2, rmin2, reach, inv_delta);
+                    let c = if point_acts(&k, r2, reach) { c } else { 0.0 };
                     fx[t] += dx * c;
                     fy[t] += dy * c;
                 }
@@ -981,9 +971,10 @@ impl SphController {
             (r[X], r[Y], r[VX], r[VY]) = (q.x, q.y, v.x, v.y);
             r
         }));
-        s.pressure.clear();
-        s.pressure.resize(count, 0.0);
-        s.slot_of.iter_mut().for_each(|x| *x = u32::MAX);
+        if count < n {
+            // Inactive robots have no slot; with every robot active the loop below writes all.
+            s.slot_of.iter_mut().for_each(|x| *x = u32::MAX);
+        }
         for (a, &i) in order.iter().enumerate() {
             s.slot_of[i as usize] = a as u32;
         }
