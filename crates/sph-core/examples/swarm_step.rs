@@ -1,10 +1,14 @@
 //! Drive a swarm of N robots (holonomic stand-in kinematics, no physics) for a number of
 //! control cycles and print the median (and fastest) controller step time.
 //!
-//! `cargo run --release -p sph-core --example swarm_step -- 10000 50`
+//! `cargo run --release -p sph-core --example swarm_step -- 10000 50 [isa]`
+//!
+//! The optional third argument names the instruction-set level (`baseline`, `x86-64-v3`,
+//! `x86-64-v4`); by default the widest this CPU has runs.
 
 use std::time::Instant;
 
+use sph_core::Isa;
 use sph_core::prelude::*;
 use sph_core::rng::SplitMix64;
 
@@ -12,6 +16,10 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let n: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1000);
     let steps: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(50);
+    let isa = match args.next() {
+        Some(name) => Isa::from_name(&name).unwrap_or_else(|e| panic!("{e}")),
+        None => Isa::detect(),
+    };
     let params = SphParams::default();
     // About 20 neighbours inside the kernel's support, as in the benchmark.
     let spacing = (std::f32::consts::PI * (params.kappa * params.h).powi(2) / 20.0).sqrt();
@@ -33,6 +41,7 @@ fn main() {
     let mut capped = params;
     capped.memory.max_points = Some((n / 10).max(8));
     let mut ctrl = SphController::new(capped, n).expect("default parameters are valid");
+    ctrl.set_isa(isa).unwrap_or_else(|e| panic!("{e}"));
     for _ in 0..(n / 20).max(1) {
         let r = robots[(rng.next_u64() % n as u64) as usize].position;
         ctrl.add_collision_point(r + Vector::new(0.05, 0.0)).expect("finite point");
@@ -57,7 +66,8 @@ fn main() {
     let med = times[times.len() / 2];
     // The fastest step too: on a shared machine other load only ever adds time.
     println!(
-        "N = {n}: median step {:.3} ms ({:.1} ns per robot; fastest {:.1}), {} collision points after {steps} steps, fingerprint {fingerprint:016x}",
+        "N = {n} ({}): median step {:.3} ms ({:.1} ns per robot; fastest {:.1}), {} collision points after {steps} steps, fingerprint {fingerprint:016x}",
+        isa.name(),
         med * 1e3,
         med * 1e9 / n as f64,
         times[0] * 1e9 / n as f64,

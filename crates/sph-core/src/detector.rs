@@ -174,7 +174,7 @@ impl StagnationParams {
 
 /// One stagnation update (see [`StagnationParams`]) for a robot with observed velocity
 /// `v_obs` at distance `d_goal` from its target. Returns whether a point is to be recorded.
-#[inline]
+#[inline(always)]
 pub fn update_stagnation(p: &StagnationParams, s: &mut DetectorState, v_obs: Vector, d_goal: Real) -> bool {
     if d_goal <= p.free_radius {
         s.stagnation = 0.0;
@@ -376,7 +376,7 @@ pub struct DetectorState {
 /// One detector update for one robot. Returns the observed velocity v' (zero on the first
 /// cycle) and whether the threshold was crossed (the caller records the point and may veto
 /// it with the jam guard).
-#[inline]
+#[inline(always)]
 pub fn update(p: &DetectorParams, s: &mut DetectorState, q: Vector, dt: Real, v_max: Real) -> (Vector, bool) {
     let Some(prev) = s.prev_q else {
         s.prev_q = Some(q);

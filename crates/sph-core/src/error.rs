@@ -45,6 +45,12 @@ pub enum CoreError {
     /// A controller name that is not known.
     #[error("unknown controller `{0}`: expected one of sph-obs, sph-obs-paper, sph, rvo, bound")]
     UnknownController(String),
+    /// An instruction-set level name that is not known ([`crate::isa::Isa::from_name`]).
+    #[error("unknown instruction-set level `{0}`: expected one of baseline, x86-64-v3, x86-64-v4")]
+    UnknownIsa(String),
+    /// An instruction-set level this CPU does not run ([`crate::SphController::set_isa`]).
+    #[error("instruction-set level `{0}` is not available on this CPU (or without the `std` feature)")]
+    IsaUnavailable(&'static str),
 }
 
 impl CoreError {

@@ -45,6 +45,7 @@ impl CellGrid {
 
     /// Rebuild over `points` with cells at least `radius` wide. Points for which `include`
     /// is false are left out. Allocates only when the point count or the cell count grows.
+    #[inline(always)]
     pub fn build(&mut self, points: &[Vector], radius: Real, include: impl Fn(usize) -> bool) {
         self.order.clear();
         self.cell_of.clear();
@@ -150,7 +151,7 @@ impl CellGrid {
 
     /// The (up to three) contiguous ranges of *sorted slots* that may hold neighbours of a
     /// point at `p` within the build radius. Unused ranges are empty.
-    #[inline]
+    #[inline(always)]
     pub fn candidate_ranges(&self, p: &Vector) -> [(u32, u32); 3] {
         let mut out = [(0u32, 0u32); 3];
         if self.nx == 0 {
@@ -194,7 +195,7 @@ impl CellGrid {
     ///
     /// # Panics
     /// If `slot` is not a slot of the grid (`slot >= len()`).
-    #[inline]
+    #[inline(always)]
     pub fn half_shell_ranges(&self, slot: u32) -> [(u32, u32); 2] {
         let c = self.slot_cell[slot as usize] as usize;
         // The padding column and row make every neighbour cell index valid.

@@ -126,7 +126,7 @@ impl DiffDrive {
 
     /// [`DiffDrive::command`] with the heading given as its sine and cosine (saves the
     /// trigonometry when the caller already has them).
-    #[inline]
+    #[inline(always)]
     pub fn command_sin_cos(&self, s: Real, c: Real, q_dot: Vector) -> crate::Command {
         let v = c * q_dot.x + s * q_dot.y;
         let w = (-s * q_dot.x + c * q_dot.y) / self.offset;

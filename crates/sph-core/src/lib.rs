@@ -15,6 +15,7 @@
 //! - [`sph`]: the SPH controller (eq. 1–14), its parameters and options.
 //! - [`detector`]: the indirect collision detector (eq. 11–12) and the shared point memory.
 //! - [`controller`]: the [`Controller`] trait every controller implements.
+//! - [`isa`]: the instruction-set level the SPH step runs on (AVX2, AVX-512 when present).
 //!
 //! ## Example
 //! ```
@@ -48,6 +49,7 @@ pub mod controller;
 pub mod detector;
 pub mod error;
 pub mod grid;
+pub mod isa;
 pub mod kernel;
 pub mod kinematics;
 pub mod latency;
@@ -61,6 +63,7 @@ pub mod sph;
 pub use bound::{BoundController, BoundParams};
 pub use controller::{Command, Contact, Controller, Observation, RobotObservation, Targets};
 pub use error::CoreError;
+pub use isa::Isa;
 pub use kinematics::{DiffDrive, WheelSpeeds};
 pub use latency::{LatencyCompensated, LatencyParams};
 pub use math::{Real, Vector};

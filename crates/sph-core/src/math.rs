@@ -65,7 +65,7 @@ pub fn is_finite(v: &Vector) -> bool {
 
 /// Scale `v` down so its norm is at most `max` (direction kept). `max` must be ≥ 0.
 /// Robust to vectors whose squared norm overflows.
-#[inline]
+#[inline(always)]
 pub fn clamp_norm(v: Vector, max: Real) -> Vector {
     let n2 = v.norm_squared();
     if n2 <= max * max {

@@ -39,6 +39,7 @@ use crate::detector::{
 };
 use crate::error::{CoreError, check};
 use crate::grid::CellGrid;
+use crate::isa::{Isa, Level};
 use crate::kernel::{CutoffRule, Kernel, fast_exp_neg};
 use crate::kinematics::DiffDrive;
 use crate::math::{Real, Vector, clamp_norm, sqrt};
@@ -483,6 +484,8 @@ pub struct SphController {
     detections: u64,
     s: Scratch,
     terms: Vec<ForceTerms>,
+    /// The instruction-set level the step runs on ([`Isa::detect`] unless set).
+    isa: Isa,
 }
 
 /// `hits` flag: the tracking-gap detector (eq. 12) fired.
@@ -552,9 +555,28 @@ impl SphController {
             detections: 0,
             s: Scratch::default(),
             terms: Vec::new(),
+            isa: Isa::detect(),
         };
         c.reset();
         Ok(c)
+    }
+
+    /// The instruction-set level the step runs on: the widest this CPU has ([`Isa::detect`])
+    /// unless [`SphController::set_isa`] chose another. Every level gives the same numbers.
+    pub fn isa(&self) -> Isa {
+        self.isa
+    }
+
+    /// Run the step on `isa` (to compare levels, or to measure one).
+    ///
+    /// # Errors
+    /// [`CoreError::IsaUnavailable`] if this CPU does not run it ([`Isa::is_available`]).
+    pub fn set_isa(&mut self, isa: Isa) -> Result<(), CoreError> {
+        if !isa.is_available() {
+            return Err(CoreError::IsaUnavailable(isa.name()));
+        }
+        self.isa = isa;
+        Ok(())
     }
 
     /// The parameters.
@@ -615,6 +637,7 @@ impl SphController {
     }
 
     /// The Tait equation of state (eq. 5) for every slot, `rho` → `out`.
+    #[inline(always)]
     fn pressures(p: &SphParams, rho: &[Real], out: &mut [Real]) {
         let eos = |pow: Real| {
             let pr = p.stiffness * p.rest_density * (pow - 1.0);
@@ -638,7 +661,8 @@ impl SphController {
     /// Pass 1: the pair list and the density, in slot order. Each unordered pair of
     /// neighbours is found once (a forward half shell of cells), filtered on the squared
     /// distance, and its kernel evaluated once in one contiguous (vectorising) loop.
-    fn pass_density(&mut self, count: usize) {
+    #[inline(always)]
+    fn pass_density<L: Level>(&mut self, count: usize, level: L) {
         let s = &mut self.s;
         let k = self.kernel;
         let m = self.params.mass;
@@ -665,16 +689,8 @@ impl SphController {
                 if lo >= hi {
                     continue;
                 }
-                // Branch-free compaction: write always, keep by advancing the index.
-                let (xs, ys) = (&s.px[lo..hi], &s.py[lo..hi]);
-                for (t, (x, y)) in xs.iter().zip(ys).enumerate() {
-                    let dx = pa.x - x;
-                    let dy = pa.y - y;
-                    let r2 = dx * dx + dy * dy;
-                    oj[kept] = (lo + t) as u32;
-                    ow[kept] = r2;
-                    kept += usize::from(r2 <= k.cutoff2);
-                }
+                let (pa, (oj, ow)) = ([pa.x, pa.y], (&mut oj[kept..], &mut ow[kept..]));
+                kept += level.compact(pa, &s.px, &s.py, lo, hi, k.cutoff2, oj, ow);
             }
             used += kept;
         }
@@ -709,6 +725,7 @@ impl SphController {
     }
 
     /// Pass 2: pressure, velocity gradient and σ/ρ², in slot order.
+    #[inline(always)]
     fn pass_stress(&mut self, count: usize) {
         let mu = self.params.viscosity;
         let f = self.params.options.stress.factor();
@@ -764,6 +781,7 @@ impl SphController {
 
     /// Pass 3: f_sph and f_rep, in slot order; each pair's terms are applied to both robots
     /// with opposite signs.
+    #[inline(always)]
     fn pass_force(&mut self, count: usize) {
         let m = self.params.mass;
         let c_grad = -2.0 * self.kernel.inv_h2;
@@ -799,6 +817,7 @@ impl SphController {
 
     /// f_obs of eq. 13 at `q`, for a robot at distance `d_goal` from its target, summed in
     /// the order of `s.ox`/`s.oy`.
+    #[inline(always)]
     fn obstacle_force(&self, q: Vector, d_goal: Real) -> Vector {
         let (ox, oy) = (&self.s.ox, &self.s.oy);
         if ox.is_empty() || self.params.k_obs == 0.0 {
@@ -837,6 +856,7 @@ impl SphController {
     }
 
     /// K_obs and the optional cap applied to a summed eq. 13.
+    #[inline(always)]
     fn obstacle_gain(&self, fx: Real, fy: Real) -> Vector {
         let f = Vector::new(fx, fy) * self.params.k_obs;
         match self.params.max_obs_accel {
@@ -848,6 +868,7 @@ impl SphController {
     /// Whether [`SphController::obstacle_pass`] can stand in for per-robot
     /// [`SphController::obstacle_force`] queries: the robots' grid must be fine enough for the
     /// obstacle support (κ h_obs ≤ κ h).
+    #[inline(always)]
     fn point_side(&self) -> bool {
         self.params.detector.enabled
             && self.params.search == NeighborSearch::Grid
@@ -858,6 +879,7 @@ impl SphController {
     /// queries the robots' cell grid once, instead of every robot querying the points'. A
     /// point is applied to its robots in the order of `s.ox`/`s.oy`, the order in which
     /// [`SphController::obstacle_force`] sums them, so both give the same numbers.
+    #[inline(always)]
     fn obstacle_pass(&mut self, count: usize) {
         let s = &mut self.s;
         for v in [&mut s.fox, &mut s.foy] {
@@ -899,6 +921,7 @@ impl SphController {
     }
 
     /// Effective centres, observed velocities and detector integrals (eq. 11–12), per robot.
+    #[inline(always)]
     fn observe(&mut self, obs: &Observation<'_>) {
         let n = self.n;
         let p = self.params;
@@ -943,6 +966,7 @@ impl SphController {
     }
 
     /// Sort the active robots into cell order and fill the slot arrays; returns their count.
+    #[inline(always)]
     fn sort_into_slots(&mut self, obs: &Observation<'_>) -> usize {
         let n = self.n;
         let p = self.params;
@@ -983,6 +1007,7 @@ impl SphController {
 
     /// Record this step's detections in robot order (deterministic), after the optional jam
     /// guard.
+    #[inline(always)]
     fn record_detections(&mut self) {
         let p = self.params;
         for i in 0..self.n {
@@ -1008,6 +1033,7 @@ impl SphController {
     }
 
     /// Rebuild the obstacle term's scan arrays (and point grid) when the memory changed.
+    #[inline(always)]
     fn refresh_points(&mut self) {
         if self.points_rev != Some(self.memory.revision()) {
             let pts = self.memory.points();
@@ -1030,6 +1056,7 @@ impl SphController {
     }
 
     /// Sum the terms, integrate (eq. 9, 14) and convert (eq. 15), in the caller's robot order.
+    #[inline(always)]
     fn integrate(&mut self, obs: &Observation<'_>, out: &mut [Command], point_side: bool) {
         let p = self.params;
         let dt = p.period;
@@ -1086,6 +1113,7 @@ impl SphController {
     }
 
     /// Whether another robot blocks robot in slot `a` in its commanded direction.
+    #[inline(always)]
     fn jammed(&self, a: usize, cmd: Vector, dist: Real) -> bool {
         let n = sqrt(cmd.norm_squared());
         if n < 1e-6 {
@@ -1167,9 +1195,35 @@ impl Controller for SphController {
     fn step(&mut self, obs: &Observation<'_>, out: &mut [Command]) -> Result<(), CoreError> {
         obs.validate(self.n)?;
         check_out(out, self.n)?;
+        // The passes are all `#[inline(always)]`, so each level compiles them anew.
+        let isa = self.isa;
+        isa.run(StepJob { c: self, obs, out });
+        Ok(())
+    }
+}
+
+/// [`SphController::step_passes`] as an [`isa::Job`](crate::isa::Job).
+struct StepJob<'a, 'o> {
+    c: &'a mut SphController,
+    obs: &'a Observation<'o>,
+    out: &'a mut [Command],
+}
+
+impl crate::isa::Job for StepJob<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<L: Level>(self, level: L) {
+        self.c.step_passes(self.obs, self.out, level);
+    }
+}
+
+impl SphController {
+    /// One step after the input checks: the passes in order.
+    #[inline(always)]
+    fn step_passes<L: Level>(&mut self, obs: &Observation<'_>, out: &mut [Command], level: L) {
         self.observe(obs);
         let count = self.sort_into_slots(obs);
-        self.pass_density(count);
+        self.pass_density(count, level);
         self.record_detections();
         self.refresh_points();
         self.pass_stress(count);
@@ -1179,6 +1233,5 @@ impl Controller for SphController {
             self.obstacle_pass(count);
         }
         self.integrate(obs, out, point_side);
-        Ok(())
     }
 }

@@ -3,6 +3,7 @@
 //! controller, grid against all-pairs, degenerate input, and a closed loop in free space.
 
 use proptest::prelude::*;
+use sph_core::Isa;
 use sph_core::detector::{DetectorParams, GapMeasure, StagnationParams};
 use sph_core::math::PI;
 use sph_core::prelude::*;
@@ -837,5 +838,61 @@ proptest! {
         let r = c.step(&Observation::new(&robots, Targets::Single(Vector::zeros())), &mut out);
         let is_position_error = matches!(r, Err(CoreError::NonFiniteInput { what: "position", index, .. }) if index == i);
         prop_assert!(is_position_error);
+    }
+}
+
+/// Every command, collision point and detection count of a closed loop in which robots cross
+/// an unseen disc (a robot whose next position falls inside it does not move, so the
+/// detector fires and the points' term acts), on instruction-set level `isa`.
+fn crossing_run(params: SphParams, isa: Isa) -> (Vec<u32>, Vec<u32>, u64) {
+    let mut rng = SplitMix64::new(5);
+    let n = 400;
+    let (pos, hd) = random_swarm(&mut rng, n, 3.0);
+    let goals: Vec<Vector> = pos.iter().map(|p| Vector::new(3.0, 3.0) - p).collect();
+    let mut robots = obs_at(&pos, &hd);
+    let mut c = SphController::new(params, n).unwrap();
+    c.set_isa(isa).unwrap();
+    assert_eq!(c.isa(), isa);
+    let mut out = vec![Command::default(); n];
+    let mut bits = Vec::new();
+    let centre = Vector::new(1.5, 1.5);
+    for _ in 0..150 {
+        c.step(&Observation::new(&robots, Targets::PerRobot(&goals)), &mut out).unwrap();
+        for (r, o) in robots.iter_mut().zip(&out) {
+            bits.extend([o.velocity.x, o.velocity.y, o.wheels.left, o.wheels.right].map(Real::to_bits));
+            let next = r.position + o.velocity * params.period;
+            if (next - centre).norm() > 0.3 {
+                r.position = next;
+            }
+            r.heading += o.angular * params.period;
+        }
+    }
+    let points = c.collision_points().iter().flat_map(|p| [p.x.to_bits(), p.y.to_bits()]).collect();
+    (bits, points, c.detections())
+}
+
+#[test]
+fn every_isa_gives_the_same_bits() {
+    // The step is compiled once per instruction-set level (SSE2, AVX2, AVX-512 with a
+    // compress-store scan); all must give the baseline's numbers exactly. Levels this CPU
+    // lacks cannot be run and are refused by name.
+    for params in [
+        SphParams::default(),
+        SphParams::paper(),
+        SphParams { search: NeighborSearch::AllPairs, ..SphParams::default() },
+    ] {
+        let base = crossing_run(params, Isa::Baseline);
+        assert!(base.2 > 0 && !base.1.is_empty(), "the disc is detected: {} detections", base.2);
+        for isa in Isa::ALL.into_iter().filter(|i| i.is_available()) {
+            let run = crossing_run(params, isa);
+            assert!(run.0 == base.0, "{} commands differ from the baseline's", isa.name());
+            assert_eq!((run.1, run.2), (base.1.clone(), base.2), "{} points differ", isa.name());
+        }
+    }
+    for isa in Isa::ALL.into_iter().filter(|i| !i.is_available()) {
+        let mut c = SphController::new(SphParams::default(), 1).unwrap();
+        let e = c.set_isa(isa).unwrap_err();
+        assert_eq!(e, CoreError::IsaUnavailable(isa.name()));
+        assert_eq!(c.isa(), Isa::detect());
     }
 }

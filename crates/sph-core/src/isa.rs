@@ -1,0 +1,315 @@
+//! The instruction set the SPH step's loops run on, chosen at run time.
+//!
+//! The step's hot loops are plain Rust written so that the compiler vectorises them. The
+//! x86-64 baseline only promises SSE2 (four f32 lanes); most x86-64 machines in use have AVX2
+//! (eight lanes, and FMA, BMI) and many have AVX-512 (sixteen lanes, and compress-stores, which
+//! vectorise the pair list's branch-free compaction). [`SphController`] compiles its step once
+//! per [`Isa`] level and, with the `std` feature, runs the widest one the CPU has
+//! ([`Isa::detect`]). Without `std` (no run-time detection) the baseline runs: it is whatever
+//! the build's own target features give, so a no_std build for an AVX2 target still gets AVX2.
+//!
+//! **Every level gives the same numbers, to the bit.** The levels compile the same source, so
+//! each value comes from the same IEEE operations in the same order: Rust never fuses `a * b + c`
+//! into a fused multiply-add on its own (only an explicit `mul_add` does, and that rounds once
+//! at every level), and the vectoriser never reorders a float sum (that needs fast-math, which
+//! Rust does not grant). The test `every_isa_gives_the_same_bits` in `sph.rs` checks it on a
+//! swarm with obstacles and detections.
+//!
+//! [`SphController`]: crate::SphController
+#![allow(unsafe_code)] // The one `unsafe` of the crate: calling code compiled for a checked ISA.
+
+use crate::error::CoreError;
+use crate::math::Real;
+
+/// An instruction-set level for the SPH step ([`crate::SphController::set_isa`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[non_exhaustive]
+pub enum Isa {
+    /// The build target's own features (x86-64: SSE2). Always available.
+    Baseline,
+    /// x86-64-v3: AVX2, FMA, BMI1/2, LZCNT, POPCNT, SSE4.2.
+    X86V3,
+    /// x86-64-v4: x86-64-v3 plus AVX-512 F, BW, CD, DQ and VL.
+    X86V4,
+}
+
+impl Isa {
+    /// Every level, narrowest first.
+    pub const ALL: [Isa; 3] = [Isa::Baseline, Isa::X86V3, Isa::X86V4];
+
+    /// The widest level this CPU runs (with `std` on x86-64; [`Isa::Baseline`] otherwise).
+    pub fn detect() -> Isa {
+        Isa::ALL.into_iter().rev().find(|isa| isa.is_available()).unwrap_or(Isa::Baseline)
+    }
+
+    /// Whether this CPU runs code compiled for the level. Without `std` only
+    /// [`Isa::Baseline`] is (there is no run-time detection).
+    pub fn is_available(self) -> bool {
+        match self {
+            Isa::Baseline => true,
+            #[cfg(all(feature = "std", target_arch = "x86_64"))]
+            Isa::X86V3 => x86::has_v3(),
+            #[cfg(all(feature = "std", target_arch = "x86_64"))]
+            Isa::X86V4 => x86::has_v3() && x86::has_v4(),
+            #[allow(unreachable_patterns)] // Reachable off x86-64 or without std.
+            _ => false,
+        }
+    }
+
+    /// The level's name as written in settings and reports: `baseline`, `x86-64-v3`,
+    /// `x86-64-v4`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Baseline => "baseline",
+            Isa::X86V3 => "x86-64-v3",
+            Isa::X86V4 => "x86-64-v4",
+        }
+    }
+
+    /// The level named `name` (see [`Isa::name`]).
+    ///
+    /// # Errors
+    /// [`CoreError::UnknownIsa`] for any other name.
+    pub fn from_name(name: &str) -> Result<Isa, CoreError> {
+        Isa::ALL.into_iter().find(|isa| isa.name() == name).ok_or_else(|| CoreError::UnknownIsa(name.into()))
+    }
+
+    /// Run `job` compiled for this level. Its [`Job::run`] must be `#[inline(always)]` down to
+    /// its loops: a function the compiler keeps out of line runs at the baseline. (A closure
+    /// would not do: it cannot be marked `#[inline(always)]`, and the compiler keeps one called
+    /// from three levels out of line.)
+    ///
+    /// Falls back to the baseline for a level the CPU does not run, so it is always sound;
+    /// [`crate::SphController::set_isa`] refuses such a level up front.
+    #[inline(always)]
+    pub(crate) fn run<J: Job>(self, job: J) -> J::Output {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        match self {
+            // SAFETY: the CPU has every feature these functions are compiled with (checked just
+            // before, by std's cached CPUID detection).
+            Isa::X86V4 if self.is_available() => return unsafe { x86::v4(job) },
+            Isa::X86V3 if self.is_available() => return unsafe { x86::v3(job) },
+            _ => {}
+        }
+        job.run(Portable)
+    }
+}
+
+/// A piece of work [`Isa::run`] compiles once per level: implement [`Job::run`] as
+/// `#[inline(always)]`. The [`Level`] it is given holds the loops written by hand per level.
+pub(crate) trait Job {
+    /// What the work returns.
+    type Output;
+    /// Do the work with the loops of `level`.
+    fn run<L: Level>(self, level: L) -> Self::Output;
+}
+
+/// The loops the compiler does not vectorise on its own, one implementation per level. Each
+/// gives exactly what [`Portable`]'s gives.
+pub(crate) trait Level: Copy {
+    /// The candidate scan of the pair list: for each slot `t` in `lo..hi`, in order, the
+    /// squared distance `r2 = dx * dx + dy * dy` from `a` (`dx = a[0] − px[t]`, `dy` alike);
+    /// the slots with `r2 <= cutoff2` are written to `oj`, their `r2` to `ow`, packed from
+    /// index 0 in slot order. Returns how many were kept. Entries of `oj`/`ow` past that may
+    /// be overwritten.
+    ///
+    /// # Panics
+    /// If `hi` exceeds `px` or `py`, or `oj` or `ow` is shorter than `hi − lo`.
+    #[allow(clippy::too_many_arguments)]
+    fn compact(
+        self,
+        a: [Real; 2],
+        px: &[Real],
+        py: &[Real],
+        lo: usize,
+        hi: usize,
+        cutoff2: Real,
+        oj: &mut [u32],
+        ow: &mut [Real],
+    ) -> usize;
+}
+
+/// The loops as plain Rust: the baseline's and x86-64-v3's (AVX2 has no compress, so the
+/// branch-free scalar compaction is as good as a shuffle table there).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Portable;
+
+impl Level for Portable {
+    #[inline(always)]
+    fn compact(
+        self,
+        a: [Real; 2],
+        px: &[Real],
+        py: &[Real],
+        lo: usize,
+        hi: usize,
+        cutoff2: Real,
+        oj: &mut [u32],
+        ow: &mut [Real],
+    ) -> usize {
+        let (xs, ys) = (&px[lo..hi], &py[lo..hi]);
+        let (oj, ow) = (&mut oj[..hi - lo], &mut ow[..hi - lo]);
+        let mut kept = 0usize;
+        // Branch-free: write always, keep by advancing the index.
+        for (t, (x, y)) in xs.iter().zip(ys).enumerate() {
+            let dx = a[0] - x;
+            let dy = a[1] - y;
+            let r2 = dx * dx + dy * dy;
+            oj[kept] = (lo + t) as u32;
+            ow[kept] = r2;
+            kept += usize::from(r2 <= cutoff2);
+        }
+        kept
+    }
+}
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+mod x86 {
+    use std::is_x86_feature_detected as has;
+
+    pub(super) fn has_v3() -> bool {
+        has!("avx")
+            && has!("avx2")
+            && has!("bmi1")
+            && has!("bmi2")
+            && has!("fma")
+            && has!("lzcnt")
+            && has!("popcnt")
+            && has!("sse4.2")
+    }
+
+    pub(super) fn has_v4() -> bool {
+        has!("avx512f") && has!("avx512bw") && has!("avx512cd") && has!("avx512dq") && has!("avx512vl")
+    }
+
+    use core::arch::x86_64::*;
+
+    use super::{Job, Level, Portable};
+    use crate::math::Real;
+
+    /// `job`, inlined and compiled for x86-64-v3.
+    #[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,popcnt,sse3,ssse3,sse4.1,sse4.2")]
+    pub(super) fn v3<J: Job>(job: J) -> J::Output {
+        job.run(Portable)
+    }
+
+    /// `f`, inlined and compiled for x86-64-v4.
+    #[target_feature(
+        enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,popcnt,sse3,ssse3,sse4.1,sse4.2,avx512f,avx512bw,avx512cd,avx512dq,avx512vl"
+    )]
+    pub(super) fn v4<J: Job>(job: J) -> J::Output {
+        job.run(Avx512(()))
+    }
+
+    /// The AVX-512 loops. A value exists only inside [`v4`], which runs only on a CPU with
+    /// AVX-512 (its field is private to this module): holding one proves the CPU has it.
+    #[derive(Debug, Clone, Copy)]
+    pub(crate) struct Avx512(());
+
+    impl Level for Avx512 {
+        #[inline(always)]
+        fn compact(
+            self,
+            a: [Real; 2],
+            px: &[Real],
+            py: &[Real],
+            lo: usize,
+            hi: usize,
+            cutoff2: Real,
+            oj: &mut [u32],
+            ow: &mut [Real],
+        ) -> usize {
+            // SAFETY: `self` exists, so the CPU has AVX-512 F (see `Avx512`).
+            unsafe { compact_avx512(a, px, py, lo, hi, cutoff2, oj, ow) }
+        }
+    }
+
+    /// [`Level::compact`] sixteen slots at a time: the same r² (the same operations, unfused),
+    /// kept by a compare mask and packed by `vcompressps`/`vpcompressd`, in slot order.
+    #[target_feature(enable = "avx512f")]
+    #[allow(clippy::too_many_arguments)]
+    fn compact_avx512(
+        a: [Real; 2],
+        px: &[Real],
+        py: &[Real],
+        lo: usize,
+        hi: usize,
+        cutoff2: Real,
+        oj: &mut [u32],
+        ow: &mut [Real],
+    ) -> usize {
+        assert!(lo <= hi && hi <= px.len() && hi <= py.len() && oj.len() >= hi - lo && ow.len() >= hi - lo);
+        let (ax, ay, c2) = (_mm512_set1_ps(a[0]), _mm512_set1_ps(a[1]), _mm512_set1_ps(cutoff2));
+        let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        let mut kept = 0usize;
+        let mut t = lo;
+        while t < hi {
+            let left = hi - t;
+            let lanes: __mmask16 = if left >= 16 { u16::MAX } else { (1u16 << left) - 1 };
+            // SAFETY: the lanes set in `lanes` are slots t..min(t + 16, hi), inside both
+            // slices (asserted above); masked-off lanes are not read.
+            let (x, y) = unsafe {
+                (
+                    _mm512_maskz_loadu_ps(lanes, px.as_ptr().add(t)),
+                    _mm512_maskz_loadu_ps(lanes, py.as_ptr().add(t)),
+                )
+            };
+            let (dx, dy) = (_mm512_sub_ps(ax, x), _mm512_sub_ps(ay, y));
+            let r2 = _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy));
+            let keep = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(r2, c2) & lanes;
+            let n = keep.count_ones() as usize;
+            let first_n = ((1u32 << n) - 1) as __mmask16;
+            let js = _mm512_add_epi32(_mm512_set1_epi32(t as i32), iota);
+            // SAFETY: the `n` lanes written go to kept..kept + n, and kept + n ≤ t + 16 − lo
+            // with n ≤ the set lanes, so kept + n ≤ hi − lo ≤ the length of both outputs.
+            unsafe {
+                _mm512_mask_storeu_ps(ow.as_mut_ptr().add(kept), first_n, _mm512_maskz_compress_ps(keep, r2));
+                _mm512_mask_storeu_epi32(
+                    oj.as_mut_ptr().add(kept).cast::<i32>(),
+                    first_n,
+                    _mm512_maskz_compress_epi32(keep, js),
+                );
+            }
+            kept += n;
+            t += 16;
+        }
+        kept
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_unknown_names_are_refused() {
+        for isa in Isa::ALL {
+            assert_eq!(Isa::from_name(isa.name()), Ok(isa));
+        }
+        let e = Isa::from_name("avx9").unwrap_err();
+        assert_eq!(e, CoreError::UnknownIsa("avx9".into()));
+        let msg = alloc::string::ToString::to_string(&e);
+        assert!(msg.contains("avx9") && msg.contains("x86-64-v3"), "{msg}");
+    }
+
+    #[test]
+    fn detect_gives_an_available_level_and_baseline_always_is() {
+        assert!(Isa::Baseline.is_available());
+        let best = Isa::detect();
+        assert!(best.is_available());
+        // Nothing wider than the detected level is available.
+        assert!(Isa::ALL.iter().filter(|&&i| i > best).all(|i| !i.is_available()));
+        // The job's value comes back whichever level runs it.
+        struct Sum(u32);
+        impl Job for Sum {
+            type Output = u32;
+            #[inline(always)]
+            fn run<L: Level>(self, _: L) -> u32 {
+                (1..=self.0).sum()
+            }
+        }
+        for isa in Isa::ALL {
+            assert_eq!(isa.run(Sum(10)), 55);
+        }
+    }
+}
