@@ -112,17 +112,29 @@ impl<'a> Observation<'a> {
         if let Some(a) = self.active {
             len("active", a.len(), n)?;
         }
-        for (i, r) in self.robots.iter().enumerate() {
-            finite_vec("position", i, &r.position)?;
-            if !r.heading.is_finite() {
-                return Err(CoreError::NonFiniteInput { what: "heading", index: i, value: r.heading as f64 });
+        // A branch-free scan first (it vectorises); the first bad value is looked for only
+        // when there is one.
+        let poses_bad =
+            self.robots.iter().fold(false, |b, r| b | bad(r.position.x) | bad(r.position.y) | bad(r.heading));
+        if poses_bad {
+            for (i, r) in self.robots.iter().enumerate() {
+                finite_vec("position", i, &r.position)?;
+                if !r.heading.is_finite() {
+                    return Err(CoreError::NonFiniteInput {
+                        what: "heading",
+                        index: i,
+                        value: r.heading as f64,
+                    });
+                }
             }
         }
         match self.targets {
             Targets::Single(g) => finite_vec("goal", 0, &g)?,
             Targets::PerRobot(gs) => {
-                for (i, g) in gs.iter().enumerate() {
-                    finite_vec("goal", i, g)?;
+                if gs.iter().fold(false, |b, g| b | bad(g.x) | bad(g.y)) {
+                    for (i, g) in gs.iter().enumerate() {
+                        finite_vec("goal", i, g)?;
+                    }
                 }
             }
         }
@@ -140,6 +152,12 @@ impl<'a> Observation<'a> {
 
 fn len(what: &'static str, got: usize, expected: usize) -> Result<(), CoreError> {
     if got == expected { Ok(()) } else { Err(CoreError::LengthMismatch { what, got, expected }) }
+}
+
+/// Whether `x` is infinite or NaN, from its bits (an integer compare, which vectorises).
+#[inline(always)]
+fn bad(x: Real) -> bool {
+    (x.to_bits() & 0x7fff_ffff) as i32 >= 0x7f80_0000
 }
 
 fn finite_vec(what: &'static str, index: usize, v: &Vector) -> Result<(), CoreError> {

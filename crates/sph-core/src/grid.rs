@@ -122,8 +122,12 @@ impl CellGrid {
 
     #[inline(always)]
     fn cell_coords(&self, p: &Vector) -> (usize, usize) {
-        let cx = ((p.x - self.origin.x) * self.inv_cell) as usize;
-        let cy = ((p.y - self.origin.y) * self.inv_cell) as usize;
+        // Through i32: the float-to-int conversion is one instruction plus a fix-up (to usize
+        // it is a dozen); the cell count is capped far below i32::MAX, and a saturated value is
+        // clamped below like any other.
+        let cx = ((p.x - self.origin.x) * self.inv_cell) as i32;
+        let cy = ((p.y - self.origin.y) * self.inv_cell) as i32;
+        let (cx, cy) = (cx.max(0) as usize, cy.max(0) as usize);
         (cx.min(self.nx - 1), cy.min(self.ny - 1))
     }
 
