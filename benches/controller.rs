@@ -8,11 +8,16 @@
 //! scattered over the swarm so the obstacle term does real work, and the point memory is capped
 //! at N/10 (see `sph_controller`).
 //!
+//! The SPH step runs on the widest instruction-set level the CPU has (`sph_core::Isa`; every
+//! level gives the same numbers); `controller/sph-obs/grid-baseline` times the build target's
+//! own level beside it.
+//!
 //! Run: `cargo bench --bench controller` (add `-- --quick` for a fast look).
 
 use std::hint::black_box;
 
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use sph_core::Isa;
 use sph_core::orca::{OrcaSimulator, circle_scenario, pref_velocity_towards};
 use sph_core::prelude::*;
 use sph_core::registry::{ControllerKind, build_default};
@@ -74,13 +79,24 @@ fn bench_sph(c: &mut Criterion) {
         if n >= 10_000 {
             g.sample_size(10);
         }
-        for search in [NeighborSearch::Grid, NeighborSearch::AllPairs] {
-            if search == NeighborSearch::AllPairs && n > 1_000 {
+        // `grid` and `all-pairs` run on the widest instruction-set level this CPU has;
+        // `grid-baseline` is the grid search on the build target's own (SSE2 on x86-64), for
+        // comparison, where the two differ.
+        let detected = Isa::detect();
+        let runs = [
+            (NeighborSearch::Grid, "grid", detected),
+            (NeighborSearch::Grid, "grid-baseline", Isa::Baseline),
+            (NeighborSearch::AllPairs, "all-pairs", detected),
+        ];
+        for (search, name, isa) in runs {
+            if (search == NeighborSearch::AllPairs && n > 1_000)
+                || (name == "grid-baseline" && isa == detected)
+            {
                 continue;
             }
-            let name = if search == NeighborSearch::Grid { "grid" } else { "all-pairs" };
             let mut s = swarm(n, spacing, 1);
             let mut ctrl = sph_controller(n, search, &s);
+            ctrl.set_isa(isa).expect("the baseline and the detected level are available");
             for _ in 0..3 {
                 step(&mut ctrl, &mut s, params.period);
             }

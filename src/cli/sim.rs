@@ -532,6 +532,10 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
     let kinds = parse_controllers(&args.controller)?;
     let pool = pool(Some(args.threads))?;
     let mut rows = Vec::new();
+    // The SPH step runs on the widest instruction-set level this CPU has (same numbers on
+    // every level); the figures depend on it, so it is printed and recorded.
+    let isa = sph_core::Isa::detect().name();
+    println!("SPH step instruction set: {isa}");
     println!("{:<15}{:>8}{:>9}{:>16}", "controller", "robots", "threads", "median step");
     for k in kinds {
         let params = sph_core::registry::ControllerParams::defaults_for(k);
@@ -559,7 +563,7 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
     if let Some(p) = &args.json {
         let doc = serde_json::json!({
             "version": sph_sim::VERSION,
-            "config": {"density_pitch_m": sph_sim::bench::PITCH, "threads": args.threads},
+            "config": {"density_pitch_m": sph_sim::bench::PITCH, "threads": args.threads, "isa": isa},
             "rows": rows,
         });
         write_atomic(p, serde_json::to_string_pretty(&doc)?.as_bytes())?;
