@@ -33,8 +33,8 @@ pub struct CellGrid {
     order: Vec<u32>,
     /// The cell of each original point.
     cell_of: Vec<u32>,
-    /// Scratch for the counting sort.
-    fill: Vec<u32>,
+    /// Each point's rank among the earlier points of its cell (counting-sort scratch).
+    rank: Vec<u32>,
 }
 
 impl CellGrid {
@@ -93,13 +93,19 @@ impl CellGrid {
         let ncell = self.stride * (self.ny + 1);
         self.start.clear();
         self.start.resize(ncell + 1, 0);
+        // Each point's rank among the earlier points of its cell is taken while counting, so
+        // the placing loop below reads `start` only (no read-modify-write chain through
+        // `fill` for consecutive points of one cell).
+        self.rank.clear();
         for (i, p) in points.iter().enumerate() {
             if include(i) {
                 let c = self.cell_index(p);
                 self.cell_of.push(c as u32);
+                self.rank.push(self.start[c + 1]);
                 self.start[c + 1] += 1;
             } else {
                 self.cell_of.push(u32::MAX);
+                self.rank.push(0);
             }
         }
         for c in 0..ncell {
@@ -108,14 +114,11 @@ impl CellGrid {
         self.order.resize(count, 0);
         self.slot_cell.resize(count, 0);
         // Stable counting sort: slots of a cell hold points in increasing original index.
-        self.fill.clear();
-        self.fill.extend_from_slice(&self.start[..ncell]);
-        for (i, &c) in self.cell_of.iter().enumerate() {
+        for (i, (&c, &r)) in self.cell_of.iter().zip(&self.rank).enumerate() {
             if c != u32::MAX {
-                let s = &mut self.fill[c as usize];
-                self.order[*s as usize] = i as u32;
-                self.slot_cell[*s as usize] = c;
-                *s += 1;
+                let s = (self.start[c as usize] + r) as usize;
+                self.order[s] = i as u32;
+                self.slot_cell[s] = c;
             }
         }
     }
