@@ -2,11 +2,16 @@
 //!
 //! The step's hot loops are plain Rust written so that the compiler vectorises them. The
 //! x86-64 baseline only promises SSE2 (four f32 lanes); most x86-64 machines in use have AVX2
-//! (eight lanes, and FMA, BMI) and many have AVX-512 (sixteen lanes, and compress-stores, which
-//! vectorise the pair list's branch-free compaction). [`SphController`] compiles its step once
+//! (eight lanes, and FMA, BMI) and many have AVX-512 (sixteen lanes). [`SphController`]
+//! compiles its step once
 //! per [`Isa`] level and, with the `std` feature, runs the widest one the CPU has
 //! ([`Isa::detect`]). Without `std` (no run-time detection) the baseline runs: it is whatever
 //! the build's own target features give, so a no_std build for an AVX2 target still gets AVX2.
+//!
+//! The one loop the compiler cannot vectorise, the branch-free compaction of the pair list's
+//! candidate scan, is written by hand per level ([`Level::compact`]): AVX-512 packs with
+//! `vcompressps`/`vpcompressd`, AVX2 with `vpermps` and a table of the 256 packing orders of
+//! eight lanes, the baseline in scalar code.
 //!
 //! **Every level gives the same numbers, to the bit.** The levels compile the same source, so
 //! each value comes from the same IEEE operations in the same order: Rust never fuses `a * b + c`
@@ -16,7 +21,9 @@
 //! swarm with obstacles and detections.
 //!
 //! [`SphController`]: crate::SphController
-#![allow(unsafe_code)] // The one `unsafe` of the crate: calling code compiled for a checked ISA.
+// The one `unsafe` of the crate: calling code compiled for a checked ISA, and the vector loads
+// and stores of the hand-written compactions.
+#![allow(unsafe_code)]
 
 use crate::error::CoreError;
 use crate::math::Real;
@@ -110,11 +117,12 @@ pub(crate) trait Level: Copy {
     /// The candidate scan of the pair list: for each slot `t` in `lo..hi`, in order, the
     /// squared distance `r2 = dx * dx + dy * dy` from `a` (`dx = a[0] − px[t]`, `dy` alike);
     /// the slots with `r2 <= cutoff2` are written to `oj`, their `r2` to `ow`, packed from
-    /// index 0 in slot order. Returns how many were kept. Entries of `oj`/`ow` past that may
-    /// be overwritten.
+    /// index 0 in slot order. Returns how many were kept. Entries of `oj`/`ow` past that, up
+    /// to [`COMPACT_SLACK`] beyond `hi − lo`, may be overwritten.
     ///
     /// # Panics
-    /// If `hi` exceeds `px` or `py`, or `oj` or `ow` is shorter than `hi − lo`.
+    /// If `hi` exceeds `px` or `py`; may panic if `oj` or `ow` is shorter than `hi − lo` plus
+    /// [`COMPACT_SLACK`] (the AVX2 form stores whole vectors).
     #[allow(clippy::too_many_arguments)]
     fn compact(
         self,
@@ -129,8 +137,11 @@ pub(crate) trait Level: Copy {
     ) -> usize;
 }
 
-/// The loops as plain Rust: the baseline's and x86-64-v3's (AVX2 has no compress, so the
-/// branch-free scalar compaction is as good as a shuffle table there).
+/// The room [`Level::compact`] needs in its outputs beyond the candidate count: a vector
+/// implementation stores whole vectors.
+pub(crate) const COMPACT_SLACK: usize = 8;
+
+/// The loops as plain Rust: the baseline's.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Portable;
 
@@ -184,13 +195,13 @@ mod x86 {
 
     use core::arch::x86_64::*;
 
-    use super::{Job, Level, Portable};
+    use super::{Job, Level};
     use crate::math::Real;
 
     /// `job`, inlined and compiled for x86-64-v3.
     #[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,popcnt,sse3,ssse3,sse4.1,sse4.2")]
     pub(super) fn v3<J: Job>(job: J) -> J::Output {
-        job.run(Portable)
+        job.run(Avx2(()))
     }
 
     /// `f`, inlined and compiled for x86-64-v4.
@@ -199,6 +210,103 @@ mod x86 {
     )]
     pub(super) fn v4<J: Job>(job: J) -> J::Output {
         job.run(Avx512(()))
+    }
+
+    /// The AVX2 loops. A value exists only inside [`v3`], which runs only on a CPU with
+    /// x86-64-v3 (its field is private to this module): holding one proves the CPU has it.
+    #[derive(Debug, Clone, Copy)]
+    pub(crate) struct Avx2(());
+
+    impl Level for Avx2 {
+        #[inline(always)]
+        fn compact(
+            self,
+            a: [Real; 2],
+            px: &[Real],
+            py: &[Real],
+            lo: usize,
+            hi: usize,
+            cutoff2: Real,
+            oj: &mut [u32],
+            ow: &mut [Real],
+        ) -> usize {
+            // SAFETY: `self` exists, so the CPU has AVX2 (see `Avx2`).
+            unsafe { compact_avx2(a, px, py, lo, hi, cutoff2, oj, ow) }
+        }
+    }
+
+    /// For each 8-bit keep mask, the lanes to gather so that the kept ones come first, in
+    /// order (AVX2 has no compress instruction; `vpermps` with this table stands in for it).
+    pub(super) static PACK8: [[i32; 8]; 256] = {
+        let mut t = [[0i32; 8]; 256];
+        let mut m = 0;
+        while m < 256 {
+            let (mut lane, mut k) = (0, 0);
+            while lane < 8 {
+                if m & (1 << lane) != 0 {
+                    t[m][k] = lane;
+                    k += 1;
+                }
+                lane += 1;
+            }
+            m += 1;
+        }
+        t
+    };
+
+    /// [`Level::compact`] eight slots at a time: the same r² (the same operations, unfused),
+    /// kept by a compare mask and packed by a `vpermps` from [`PACK8`], in slot order.
+    #[target_feature(enable = "avx,avx2,popcnt")]
+    #[allow(clippy::too_many_arguments)]
+    fn compact_avx2(
+        a: [Real; 2],
+        px: &[Real],
+        py: &[Real],
+        lo: usize,
+        hi: usize,
+        cutoff2: Real,
+        oj: &mut [u32],
+        ow: &mut [Real],
+    ) -> usize {
+        let room = hi - lo + super::COMPACT_SLACK;
+        assert!(lo <= hi && hi <= px.len() && hi <= py.len() && oj.len() >= room && ow.len() >= room);
+        let (ax, ay, c2) = (_mm256_set1_ps(a[0]), _mm256_set1_ps(a[1]), _mm256_set1_ps(cutoff2));
+        let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let mut kept = 0usize;
+        let mut t = lo;
+        while t < hi {
+            // Lanes below `left` (at most 8) are slots of the range.
+            let left = _mm256_set1_epi32((hi - t).min(8) as i32);
+            let lanes = _mm256_cmpgt_epi32(left, iota);
+            // SAFETY: the lanes set in `lanes` are slots t..min(t + 8, hi), inside both slices
+            // (asserted above); `vmaskmovps` does not read masked-off lanes.
+            let (x, y) = unsafe {
+                (_mm256_maskload_ps(px.as_ptr().add(t), lanes), _mm256_maskload_ps(py.as_ptr().add(t), lanes))
+            };
+            let (dx, dy) = (_mm256_sub_ps(ax, x), _mm256_sub_ps(ay, y));
+            let r2 = _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy));
+            let le = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LE_OQ>(r2, c2));
+            let keep = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_and_si256(le, lanes))) as usize;
+            let n = keep.count_ones() as usize;
+            let perm = PACK8[keep];
+            let perm =
+                _mm256_setr_epi32(perm[0], perm[1], perm[2], perm[3], perm[4], perm[5], perm[6], perm[7]);
+            let js = _mm256_add_epi32(_mm256_set1_epi32(t as i32), iota);
+            // Whole vectors are stored (masked stores are slow on some CPUs); lanes from `n` on
+            // are overwritten by the next chunk or left past the kept ones.
+            // SAFETY: kept ≤ t − lo < hi − lo, so kept + 8 ≤ hi − lo + COMPACT_SLACK, within
+            // both outputs (asserted above).
+            unsafe {
+                _mm256_storeu_ps(ow.as_mut_ptr().add(kept), _mm256_permutevar8x32_ps(r2, perm));
+                _mm256_storeu_si256(
+                    oj.as_mut_ptr().add(kept).cast::<__m256i>(),
+                    _mm256_permutevar8x32_epi32(js, perm),
+                );
+            }
+            kept += n;
+            t += 8;
+        }
+        kept
     }
 
     /// The AVX-512 loops. A value exists only inside [`v4`], which runs only on a CPU with
@@ -280,6 +388,15 @@ mod x86 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    #[test]
+    fn the_packing_table_lists_each_masks_lanes_in_order() {
+        for (m, perm) in x86::PACK8.iter().enumerate() {
+            let want: alloc::vec::Vec<i32> = (0..8).filter(|l| m & (1 << l) != 0).collect();
+            assert_eq!(&perm[..want.len()], &want[..], "mask {m:08b}");
+        }
+    }
 
     #[test]
     fn names_round_trip_and_unknown_names_are_refused() {

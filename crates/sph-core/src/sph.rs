@@ -39,7 +39,7 @@ use crate::detector::{
 };
 use crate::error::{CoreError, check};
 use crate::grid::CellGrid;
-use crate::isa::{Isa, Level};
+use crate::isa::{COMPACT_SLACK, Isa, Level};
 use crate::kernel::{CutoffRule, Kernel, fast_exp_neg};
 use crate::kinematics::DiffDrive;
 use crate::math::{Real, Vector, clamp_norm, sqrt};
@@ -675,14 +675,16 @@ impl SphController {
                 NeighborSearch::Grid => self.grid.half_shell_ranges(a as u32),
                 NeighborSearch::AllPairs => [(a as u32 + 1, count as u32), (0, 0)],
             };
+            // The candidates, and the room a vector compaction stores beyond them.
             let total: usize = ranges.iter().map(|&(lo, hi)| hi.saturating_sub(lo) as usize).sum();
-            if s.pj.len() < used + total {
-                let want = (used + total).max(2 * s.pj.len());
+            let room = total + COMPACT_SLACK;
+            if s.pj.len() < used + room {
+                let want = (used + room).max(2 * s.pj.len());
                 s.pj.resize(want, 0);
                 s.pw.resize(want, 0.0);
             }
-            // Local slices of exactly the candidate count: no reloads, one bounds check.
-            let (oj, ow) = (&mut s.pj[used..used + total], &mut s.pw[used..used + total]);
+            // Local slices of exactly that: no reloads, one bounds check.
+            let (oj, ow) = (&mut s.pj[used..used + room], &mut s.pw[used..used + room]);
             let mut kept = 0usize;
             for (lo, hi) in ranges {
                 let (lo, hi) = (lo as usize, hi as usize);
