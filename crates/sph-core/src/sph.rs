@@ -39,7 +39,7 @@ use crate::detector::{
 };
 use crate::error::{CoreError, check};
 use crate::grid::CellGrid;
-use crate::isa::{COMPACT_SLACK, Isa, Level};
+use crate::isa::{COMPACT_SLACK, Candidates, Isa, Level};
 use crate::kernel::{CutoffRule, Kernel, fast_exp_neg};
 use crate::kinematics::DiffDrive;
 use crate::math::{Real, Vector, clamp_norm, sqrt};
@@ -691,8 +691,8 @@ impl SphController {
                 if lo >= hi {
                     continue;
                 }
-                let (pa, (oj, ow)) = ([pa.x, pa.y], (&mut oj[kept..], &mut ow[kept..]));
-                kept += level.compact(pa, &s.px, &s.py, lo, hi, k.cutoff2, oj, ow);
+                let c = Candidates { a: [pa.x, pa.y], px: &s.px, py: &s.py, lo, hi, cutoff2: k.cutoff2 };
+                kept += level.compact(c, &mut oj[kept..], &mut ow[kept..]);
             }
             used += kept;
         }
