@@ -9,9 +9,9 @@
 //! the build's own target features give, so a no_std build for an AVX2 target still gets AVX2.
 //!
 //! The one loop the compiler cannot vectorise, the branch-free compaction of the pair list's
-//! candidate scan, is written by hand per level ([`Level::compact`]): AVX-512 packs with
-//! `vcompressps`/`vpcompressd`, AVX2 with `vpermps` and a table of the 256 packing orders of
-//! eight lanes, the baseline in scalar code.
+//! candidate scan, is written by hand per level (the crate-internal `Level::compact`):
+//! AVX-512 packs with `vcompressps`/`vpcompressd`, AVX2 with `vpermps` and a table of the 256
+//! packing orders of eight lanes, the baseline in scalar code.
 //!
 //! **Every level gives the same numbers, to the bit.** The levels compile the same source, so
 //! each value comes from the same IEEE operations in the same order: Rust never fuses `a * b + c`
