@@ -96,16 +96,23 @@ impl CellGrid {
         // Each point's rank among the earlier points of its cell is taken while counting, so
         // the placing loop below reads `start` only (no read-modify-write chain through
         // `fill` for consecutive points of one cell).
+        // (The cells in one loop and the counts in another: `extend` from an exact-size
+        // iterator writes without a capacity check per point.)
+        let mut cell_of = core::mem::take(&mut self.cell_of);
+        cell_of.extend(
+            points
+                .iter()
+                .enumerate()
+                .map(|(i, p)| if include(i) { self.cell_index(p) as u32 } else { u32::MAX }),
+        );
+        self.cell_of = cell_of;
         self.rank.clear();
-        for (i, p) in points.iter().enumerate() {
-            if include(i) {
-                let c = self.cell_index(p);
-                self.cell_of.push(c as u32);
-                self.rank.push(self.start[c + 1]);
-                self.start[c + 1] += 1;
-            } else {
-                self.cell_of.push(u32::MAX);
-                self.rank.push(0);
+        self.rank.resize(points.len(), 0);
+        for (&c, r) in self.cell_of.iter().zip(&mut self.rank) {
+            if c != u32::MAX {
+                let n = &mut self.start[c as usize + 1];
+                *r = *n;
+                *n += 1;
             }
         }
         for c in 0..ncell {

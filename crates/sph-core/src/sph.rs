@@ -667,9 +667,10 @@ impl SphController {
         let k = self.kernel;
         let m = self.params.mass;
         let mut used = 0usize;
-        s.pr_start.clear();
+        // Every entry is written below: resizing (not clearing) sets no memory in steady state.
+        s.pr_start.resize(count + 1, 0);
         for a in 0..count {
-            s.pr_start.push(used as u32);
+            s.pr_start[a] = used as u32;
             let pa = Vector::new(s.px[a], s.py[a]);
             let ranges = match self.params.search {
                 NeighborSearch::Grid => self.grid.half_shell_ranges(a as u32),
@@ -696,7 +697,7 @@ impl SphController {
             }
             used += kept;
         }
-        s.pr_start.push(used as u32);
+        s.pr_start[count] = used as u32;
         // W from r², in place, and the repulsion factor W/max(r², r_min²), once per pair
         // (vectorises).
         let (alpha, c) = (k.alpha, -k.inv_h2);
