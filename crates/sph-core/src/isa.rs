@@ -114,7 +114,7 @@ pub(crate) trait Job {
 /// The loops the compiler does not vectorise on its own, one implementation per level. Each
 /// gives exactly what [`Portable`]'s gives.
 pub(crate) trait Level: Copy {
-    /// The candidate scan of the pair list: for each slot `t` of `c.lo..c.hi`, in order, the
+    /// The candidate scan of the pair list: for each slot `t` of `lo..hi`, in order, the
     /// squared distance `r2 = dx * dx + dy * dy` from `c.a` (`dx = a[0] − px[t]`, `dy`
     /// alike); the slots with `r2 <= c.cutoff2` are written to `oj`, their `r2` to `ow`,
     /// packed from index 0 in slot order. Returns how many were kept. Entries of `oj`/`ow`
@@ -123,10 +123,12 @@ pub(crate) trait Level: Copy {
     /// # Panics
     /// If `hi` exceeds `px` or `py`; may panic if `oj` or `ow` is shorter than `hi − lo` plus
     /// [`COMPACT_SLACK`] (the AVX2 form stores whole vectors).
-    fn compact(self, c: Candidates<'_>, oj: &mut [u32], ow: &mut [Real]) -> usize;
+    fn compact(self, c: &Candidates<'_>, lo: usize, hi: usize, oj: &mut [u32], ow: &mut [Real]) -> usize;
 }
 
-/// One range of candidate slots for [`Level::compact`].
+/// What [`Level::compact`] scans, but for the range of slots. (The range is passed apart: with
+/// it inside, the compiler wrote the value to the stack in pieces and read it back whole, a
+/// store-forwarding stall per range that cost the AVX-512 step a fifth of its time.)
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Candidates<'a> {
     /// The query position (x, y), m.
@@ -135,10 +137,6 @@ pub(crate) struct Candidates<'a> {
     pub px: &'a [Real],
     /// See `px`.
     pub py: &'a [Real],
-    /// The range of slots, `lo..hi`.
-    pub lo: usize,
-    /// See `lo`.
-    pub hi: usize,
     /// The squared support radius, m².
     pub cutoff2: Real,
 }
@@ -153,8 +151,8 @@ pub(crate) struct Portable;
 
 impl Level for Portable {
     #[inline(always)]
-    fn compact(self, c: Candidates<'_>, oj: &mut [u32], ow: &mut [Real]) -> usize {
-        let Candidates { a, px, py, lo, hi, cutoff2 } = c;
+    fn compact(self, c: &Candidates<'_>, lo: usize, hi: usize, oj: &mut [u32], ow: &mut [Real]) -> usize {
+        let &Candidates { a, px, py, cutoff2 } = c;
         let (xs, ys) = (&px[lo..hi], &py[lo..hi]);
         let (oj, ow) = (&mut oj[..hi - lo], &mut ow[..hi - lo]);
         let mut kept = 0usize;
@@ -216,9 +214,9 @@ mod x86 {
 
     impl Level for Avx2 {
         #[inline(always)]
-        fn compact(self, c: Candidates<'_>, oj: &mut [u32], ow: &mut [Real]) -> usize {
+        fn compact(self, c: &Candidates<'_>, lo: usize, hi: usize, oj: &mut [u32], ow: &mut [Real]) -> usize {
             // SAFETY: `self` exists, so the CPU has AVX2 (see `Avx2`).
-            unsafe { compact_avx2(c, oj, ow) }
+            unsafe { compact_avx2(c, lo, hi, oj, ow) }
         }
     }
 
@@ -244,8 +242,8 @@ mod x86 {
     /// [`Level::compact`] eight slots at a time: the same r² (the same operations, unfused),
     /// kept by a compare mask and packed by a `vpermps` from [`PACK8`], in slot order.
     #[target_feature(enable = "avx,avx2,popcnt")]
-    fn compact_avx2(c: Candidates<'_>, oj: &mut [u32], ow: &mut [Real]) -> usize {
-        let Candidates { a, px, py, lo, hi, cutoff2 } = c;
+    fn compact_avx2(c: &Candidates<'_>, lo: usize, hi: usize, oj: &mut [u32], ow: &mut [Real]) -> usize {
+        let &Candidates { a, px, py, cutoff2 } = c;
         let room = hi - lo + super::COMPACT_SLACK;
         assert!(lo <= hi && hi <= px.len() && hi <= py.len() && oj.len() >= room && ow.len() >= room);
         let (ax, ay, c2) = (_mm256_set1_ps(a[0]), _mm256_set1_ps(a[1]), _mm256_set1_ps(cutoff2));
@@ -294,17 +292,17 @@ mod x86 {
 
     impl Level for Avx512 {
         #[inline(always)]
-        fn compact(self, c: Candidates<'_>, oj: &mut [u32], ow: &mut [Real]) -> usize {
+        fn compact(self, c: &Candidates<'_>, lo: usize, hi: usize, oj: &mut [u32], ow: &mut [Real]) -> usize {
             // SAFETY: `self` exists, so the CPU has AVX-512 F (see `Avx512`).
-            unsafe { compact_avx512(c, oj, ow) }
+            unsafe { compact_avx512(c, lo, hi, oj, ow) }
         }
     }
 
     /// [`Level::compact`] sixteen slots at a time: the same r² (the same operations, unfused),
     /// kept by a compare mask and packed by `vcompressps`/`vpcompressd`, in slot order.
     #[target_feature(enable = "avx512f")]
-    fn compact_avx512(c: Candidates<'_>, oj: &mut [u32], ow: &mut [Real]) -> usize {
-        let Candidates { a, px, py, lo, hi, cutoff2 } = c;
+    fn compact_avx512(c: &Candidates<'_>, lo: usize, hi: usize, oj: &mut [u32], ow: &mut [Real]) -> usize {
+        let &Candidates { a, px, py, cutoff2 } = c;
         assert!(lo <= hi && hi <= px.len() && hi <= py.len() && oj.len() >= hi - lo && ow.len() >= hi - lo);
         let (ax, ay, c2) = (_mm512_set1_ps(a[0]), _mm512_set1_ps(a[1]), _mm512_set1_ps(cutoff2));
         let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);

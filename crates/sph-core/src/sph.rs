@@ -687,13 +687,13 @@ impl SphController {
             // Local slices of exactly that: no reloads, one bounds check.
             let (oj, ow) = (&mut s.pj[used..used + room], &mut s.pw[used..used + room]);
             let mut kept = 0usize;
+            let c = Candidates { a: [pa.x, pa.y], px: &s.px, py: &s.py, cutoff2: k.cutoff2 };
             for (lo, hi) in ranges {
                 let (lo, hi) = (lo as usize, hi as usize);
                 if lo >= hi {
                     continue;
                 }
-                let c = Candidates { a: [pa.x, pa.y], px: &s.px, py: &s.py, lo, hi, cutoff2: k.cutoff2 };
-                kept += level.compact(c, &mut oj[kept..], &mut ow[kept..]);
+                kept += level.compact(&c, lo, hi, &mut oj[kept..], &mut ow[kept..]);
             }
             used += kept;
         }
