@@ -270,12 +270,9 @@ pub const LINK_ZETA_RANGE: (Real, Real) = (0.4, 0.8);
 /// # Ok::<(), sph_core::CoreError>(())
 /// ```
 pub fn link_tolerance(jitter: f64, compensation: f64, period: f64) -> Result<(Real, Real), CoreError> {
-    let ok = |field: &'static str, v: f64, ok: bool, expected: &'static str| {
-        if v.is_finite() && ok { Ok(()) } else { Err(CoreError::invalid(field, v, expected)) }
-    };
-    ok("link.jitter", jitter, jitter >= 0.0, ">= 0 s")?;
-    ok("link.compensation", compensation, compensation >= 0.0, ">= 0 s")?;
-    ok("link.period", period, period > 0.0, "> 0 s")?;
+    check("link.jitter", jitter, jitter >= 0.0, ">= 0 s")?;
+    check("link.compensation", compensation, compensation >= 0.0, ">= 0 s")?;
+    check("link.period", period, period > 0.0, "> 0 s")?;
     let beyond = (compensation - period).max(0.0);
     let z = 0.2 + jitter / period + 0.2 * beyond / period;
     Ok(((z as Real).clamp(LINK_ZETA_RANGE.0, LINK_ZETA_RANGE.1), LINK_THRESHOLD))
@@ -421,28 +418,29 @@ mod tests {
     use super::*;
 
     /// ζ = clamp(0.2 + J/Δt + 0.2 · max(0, L_c − Δt)/Δt, 0.4, 0.8), I_thr = 3, at the links
-    /// the rule was measured on (L_c from sph-toio's compensation fit, 1.45 L + 0.25 J + 28.5
-    /// ms), and the simulator's toio profile (150 ms, no jitter).
+    /// the rule was measured on (jitter J and compensation L_c in ms, the columns of
+    /// `sph_toio::link_rule`'s table, whose tests check the L_c fit), and the simulator's toio
+    /// profile (150 ms, no jitter).
     #[test]
     fn link_tolerance_is_the_documented_rule() {
-        let at = |l: f64, j: f64| link_tolerance(j / 1e3, (1.45 * l + 0.25 * j + 28.5) / 1e3, 0.1).unwrap();
+        let at = |j_ms: f64, lc_ms: f64| link_tolerance(j_ms / 1e3, lc_ms / 1e3, 0.1).unwrap();
         assert_eq!(LINK_THRESHOLD, 3.0);
         assert_eq!(LINK_ZETA_RANGE, (0.4, 0.8));
-        // The Table II link, and the toio profile.
-        assert_eq!(at(30.0, 20.0), (0.4, 3.0));
+        // The Table II link (30 ± 20 ms: 77 ms), and the toio profile.
+        assert_eq!(at(20.0, 77.0), (0.4, 3.0));
         assert_eq!(link_tolerance(0.0, 0.15, 0.1).unwrap(), (0.4, 3.0));
-        // Without jitter the floor holds at every latency measured.
-        for l in [15.0, 30.0, 50.0, 80.0] {
-            assert_eq!(at(l, 0.0).0, 0.4, "{l} ± 0");
+        // Without jitter the floor holds at every latency measured (15, 30, 50, 80 ms).
+        for lc in [50.25, 72.0, 101.0, 144.5] {
+            assert_eq!(at(0.0, lc).0, 0.4, "L_c {lc} ms ± 0");
         }
-        for (l, j, z) in [
-            (30.0, 30.0, 0.5),
-            (30.0, 40.0, 0.6),
-            (50.0, 30.0, 0.517),
-            (80.0, 20.0, 0.499),
-            (80.0, 40.0, 0.709),
+        for (j, lc, z) in [
+            (30.0, 79.5, 0.5),
+            (40.0, 82.0, 0.6),
+            (30.0, 108.5, 0.517),
+            (20.0, 149.5, 0.499),
+            (40.0, 154.5, 0.709),
         ] {
-            assert!((at(l, j).0 - z).abs() < 1e-6, "{l} ± {j}: ζ {} (expected {z})", at(l, j).0);
+            assert!((at(j, lc).0 - z).abs() < 1e-6, "± {j}, L_c {lc}: ζ {} (expected {z})", at(j, lc).0);
         }
         let z = |j: f64, c: f64, p: f64| link_tolerance(j, c, p).unwrap().0;
         // Monotone in jitter and in the compensation horizon; capped.

@@ -60,12 +60,14 @@ impl CoreError {
     }
 }
 
-/// Check that `value` is finite and satisfies `ok`, else name `field` in the error.
+/// Check that `value` (a [`crate::Real`] parameter or an f64 input) is finite and satisfies
+/// `ok`, else name `field` in the error.
 pub(crate) fn check(
     field: &'static str,
-    value: crate::Real,
+    value: impl Into<f64>,
     ok: bool,
     expected: &'static str,
 ) -> Result<(), CoreError> {
+    let value = value.into();
     if value.is_finite() && ok { Ok(()) } else { Err(CoreError::invalid(field, value, expected)) }
 }
