@@ -46,9 +46,7 @@ impl ControllerSpec {
             .map_err(|m| SimError::scenario(origin, format!("controllers.{}", kind.name()), m))?;
         Ok(ControllerSpec { kind, params })
     }
-}
 
-impl ControllerSpec {
     /// Set the SPH detector's ζ and I_thr by the link rule
     /// ([`sph_core::detector::link_tolerance`]) for a command path with pose-age jitter
     /// `jitter` (s) compensated over `compensation` (s; 0 = not compensated), except the
