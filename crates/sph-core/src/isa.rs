@@ -3,9 +3,8 @@
 //! The step's hot loops are plain Rust written so that the compiler vectorises them. The
 //! x86-64 baseline only promises SSE2 (four f32 lanes); most x86-64 machines in use have AVX2
 //! (eight lanes, and FMA, BMI) and many have AVX-512 (sixteen lanes). [`SphController`]
-//! compiles its step once
-//! per [`Isa`] level and, with the `std` feature, runs the widest one the CPU has
-//! ([`Isa::detect`]). Without `std` (no run-time detection) the baseline runs: it is whatever
+//! compiles its step once per [`Isa`] level and, with the `std` feature, runs the widest one
+//! the CPU has ([`Isa::detect`]). Without `std` (no run-time detection) the baseline runs: it is whatever
 //! the build's own target features give, so a no_std build for an AVX2 target still gets AVX2.
 //!
 //! The one loop the compiler cannot vectorise, the branch-free compaction of the pair list's
@@ -171,7 +170,11 @@ impl Level for Portable {
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 mod x86 {
+    use core::arch::x86_64::*;
     use std::is_x86_feature_detected as has;
+
+    use super::{Candidates, Job, Level};
+    use crate::math::Real;
 
     pub(super) fn has_v3() -> bool {
         has!("avx")
@@ -188,18 +191,13 @@ mod x86 {
         has!("avx512f") && has!("avx512bw") && has!("avx512cd") && has!("avx512dq") && has!("avx512vl")
     }
 
-    use core::arch::x86_64::*;
-
-    use super::{Candidates, Job, Level};
-    use crate::math::Real;
-
     /// `job`, inlined and compiled for x86-64-v3.
     #[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,popcnt,sse3,ssse3,sse4.1,sse4.2")]
     pub(super) fn v3<J: Job>(job: J) -> J::Output {
         job.run(Avx2(()))
     }
 
-    /// `f`, inlined and compiled for x86-64-v4.
+    /// `job`, inlined and compiled for x86-64-v4.
     #[target_feature(
         enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,popcnt,sse3,ssse3,sse4.1,sse4.2,avx512f,avx512bw,avx512cd,avx512dq,avx512vl"
     )]
