@@ -105,6 +105,11 @@ pub struct DetectorParams {
     /// Pocket maze 50/50 33.9 s (50/50 31.4 s), Entry doorway 49/50 9.43 s (48/50 9.66 s);
     /// `toio` profile Dense pillar 18/20 (5/20).
     pub jam_guard: Option<Real>,
+    /// The jam guard looks along the tracking gap `v_cmd − v'` instead of the command: a robot
+    /// pushed by a neighbour moves away from it, so its gap points at the pusher, from
+    /// whichever side; a robot stopped by an obstacle has its gap towards the obstacle. Only
+    /// with [`GapMeasure::Velocity`]; default false (look along the command).
+    pub jam_along_gap: bool,
     /// Extension (not in the paper): the stagnation detector, see [`StagnationParams`].
     /// `None` (the paper): only the tracking gap of eq. 12 records points.
     pub stagnation: Option<StagnationParams>,
@@ -155,11 +160,22 @@ pub struct StagnationParams {
     /// `toio` profile give the same successes and times with and without the gate on all six
     /// built-in fields and the doorway variant (the gate never bites there).
     pub near_points_only: bool,
+    /// Queue guard: no stagnation point while another robot's effective centre lies within the
+    /// jam-guard distance ([`DetectorParams::jam_guard`]) and within ±60° of the direction to
+    /// the robot's target. A robot queued behind a neighbour is held by the crowd, not by an
+    /// obstacle. Default false.
+    pub queue_guard: bool,
 }
 
 impl Default for StagnationParams {
     fn default() -> Self {
-        StagnationParams { speed: 0.06, cycles: 10.0, free_radius: 0.2, near_points_only: true }
+        StagnationParams {
+            speed: 0.06,
+            cycles: 10.0,
+            free_radius: 0.2,
+            near_points_only: true,
+            queue_guard: false,
+        }
     }
 }
 
@@ -203,6 +219,7 @@ impl Default for DetectorParams {
             command: DetectorCommand::Saturated,
             placement: PointPlacement::RobotCentre,
             jam_guard: None,
+            jam_along_gap: false,
             stagnation: None,
         }
     }

@@ -162,6 +162,20 @@ pub struct SphParams {
     /// Inter-robot repulsion gain K_rep (eq. 6), m⁴/s² per mass unit. Default 6.77e-3
     /// (set B: 1.3e-3 at h = 0.06 rescaled by (h/0.06)²).
     pub k_rep: Real,
+    /// Extension (not in the paper): crowd-weighted repulsion with reference density ρ_r,
+    /// m⁻². Each pair's term of eq. 6 is weighted by `min(1, ρ_r · ½(m/ρ_i + m/ρ_j))²`: full
+    /// weight while the neighbourhood is no denser than ρ_r, falling as the square of the
+    /// excess beyond it.
+    ///
+    /// Why: eq. 6 sums over every neighbour in the wide kernel (support 2h = 0.5 m), so on a
+    /// cluster's rim it grows with the robot count like a 2-D Coulomb field, while the
+    /// cohesion of the negative pressure (∝ ρ0/ρ² per pair) falls as 1/count. A swarm of 16 or
+    /// more robots then settles wider than a 0.15 m goal disc. With the squared weight both
+    /// internal terms fall alike, so the equilibrium no longer spreads with the count. Default
+    /// 39 m⁻², the kernel density at the centre of the paper's eight robots packed at 0.05 m
+    /// (38.97; [`crowd_density`]): the paper's swarm keeps eq. 6 as written. `None` (the
+    /// paper): weight 1. Measured in `docs/extensions.md` ("More robots").
+    pub repulsion_density: Option<Real>,
     /// Position gain K_p, s⁻². Typical 0.5–4; default 3.0 (set B).
     pub k_p: Real,
     /// Damping gain K_d, s⁻¹. Typical 1–4; default 2.0 (set B).
@@ -224,6 +238,7 @@ impl Default for SphParams {
             gamma: 7.0,
             viscosity: 2.0,
             k_rep: 6.77e-3,
+            repulsion_density: Some(39.0),
             k_p: 3.0,
             k_d: 2.0,
             k_obs: 1.736e-2,
@@ -235,8 +250,9 @@ impl Default for SphParams {
             robot_radius: 0.0225,
             detector: DetectorParams {
                 gap: GapMeasure::Velocity,
-                jam_guard: Some(0.05),
-                stagnation: Some(StagnationParams::default()),
+                jam_guard: Some(0.075),
+                jam_along_gap: true,
+                stagnation: Some(StagnationParams { queue_guard: true, ..StagnationParams::default() }),
                 ..DetectorParams::default()
             },
             memory: MemoryParams::default(),
@@ -252,6 +268,7 @@ impl SphParams {
     /// reproduction run (`sph-obs-paper`).
     pub fn paper() -> Self {
         SphParams {
+            repulsion_density: None,
             h_obs: None,
             max_obs_accel: None,
             goal_horizon: None,
@@ -292,6 +309,9 @@ impl SphParams {
         }
         if let Some(d) = self.goal_horizon {
             check("goal_horizon", d, d > 0.0, "> 0 m")?;
+        }
+        if let Some(r) = self.repulsion_density {
+            check("repulsion_density", r, r > 0.0, "> 0 m^-2")?;
         }
         check("r_min_rep", self.r_min_rep, self.r_min_rep > 0.0, "> 0 m")?;
         check("r_min_obs", self.r_min_obs, self.r_min_obs > 0.0, "> 0 m")?;
@@ -368,6 +388,25 @@ pub fn rest_density_hex(h: Real, kappa: Real, spacing: Real, mass: Real) -> Real
         }
     }
     rho
+}
+
+/// Kernel density (m⁻²) at the centre of `count` robots packed on the `count` sites of a
+/// hexagonal lattice of spacing `spacing` (m) nearest to one of them, that one included:
+/// `Σ m W` over those sites. The reference density of [`SphParams::repulsion_density`] is this
+/// for the paper's 8 robots at 0.05 m (38.97 with h = 0.25, κ = 2).
+pub fn crowd_density(h: Real, kappa: Real, count: usize, spacing: Real, mass: Real) -> Real {
+    let k = Kernel::new(h, kappa, CutoffRule::Distance);
+    // Rings of sites up to a radius that holds `count` of them (each ring i has 6i sites).
+    let rings = (1..).find(|&i: &i32| (3 * i * (i + 1) + 1) as usize >= count).unwrap_or(1);
+    let mut r2: Vec<Real> = Vec::new();
+    for a in -rings..=rings {
+        for b in -rings..=rings {
+            let (x, y) = ((a as Real + 0.5 * b as Real) * spacing, b as Real * spacing * 0.866_025_4);
+            r2.push(x * x + y * y);
+        }
+    }
+    r2.sort_by(Real::total_cmp);
+    r2.iter().take(count).map(|&d2| mass * k.w_r2(d2)).sum()
 }
 
 /// The per-pair and per-robot force terms of one step, exposed for tests and analysis.
@@ -786,6 +825,17 @@ impl SphController {
     /// with opposite signs.
     #[inline(always)]
     fn pass_force(&mut self, count: usize) {
+        match self.params.repulsion_density {
+            None => self.pass_force_with::<false>(count, 0.0),
+            Some(rho_r) => self.pass_force_with::<true>(count, 0.5 * rho_r / self.params.mass),
+        }
+    }
+
+    /// [`Self::pass_force`] with the repulsion crowd-weighted (`WEIGHTED`: by
+    /// `min(1, half_rho_r (m/ρ_a + m/ρ_j))²`, `half_rho_r` = ρ_r/(2m)) or not; two monomorphs
+    /// so that the paper's form runs the same instructions as before the option existed.
+    #[inline(always)]
+    fn pass_force_with<const WEIGHTED: bool>(&mut self, count: usize, half_rho_r: Real) {
         let m = self.params.mass;
         let c_grad = -2.0 * self.kernel.inv_h2;
         let s = &mut self.s;
@@ -797,10 +847,17 @@ impl SphController {
             let (b, e) = (s.pr_start[a] as usize, s.pr_start[a + 1] as usize);
             let ra = &rec[a];
             let (xa, ya, axx, axy, ayy) = (ra[X], ra[Y], ra[SXX], ra[SXY], ra[SYY]);
+            let mra = ra[MR];
             let mut acc = [0.0; 4];
             for ((&j, &w), &cr) in s.pj[b..e].iter().zip(&s.pw[b..e]).zip(&s.pr_rep[b..e]) {
                 let j = j as usize;
                 let rj = &rec[j];
+                let cr = if WEIGHTED {
+                    let x = (half_rho_r * (mra + rj[MR])).min(1.0);
+                    cr * (x * x)
+                } else {
+                    cr
+                };
                 let (dx, dy) = (xa - rj[X], ya - rj[Y]);
                 let c = m * c_grad * w;
                 let (gx, gy) = (c * dx, c * dy);
@@ -1011,22 +1068,34 @@ impl SphController {
     /// Record this step's detections in robot order (deterministic), after the optional jam
     /// guard.
     #[inline(always)]
-    fn record_detections(&mut self) {
+    fn record_detections(&mut self, targets: &Targets<'_>) {
         let p = self.params;
         for i in 0..self.n {
             if self.hits[i] == 0 {
                 continue;
             }
             if self.hits[i] & HIT_COLLISION == 0 {
-                // Stagnation only: a virtual point where the robot hovers (no jam guard: the
-                // robot is still, it pushes against nothing).
+                // Stagnation only: a virtual point where the robot hovers (no jam guard on the
+                // command: the robot is still, it pushes against nothing; the queue guard looks
+                // towards its target instead).
+                if let (Some(g), Some(st)) = (p.detector.jam_guard, p.detector.stagnation)
+                    && st.queue_guard
+                    && self.jammed(self.s.slot_of[i] as usize, targets.get(i) - self.q[i], g)
+                {
+                    continue;
+                }
                 self.detections += 1;
                 self.memory.insert(self.q[i]);
                 continue;
             }
             let cmd = self.det[i].prev_cmd;
+            let look = if p.detector.jam_along_gap && p.detector.gap == GapMeasure::Velocity {
+                cmd - self.v_obs[i]
+            } else {
+                cmd
+            };
             if let Some(g) = p.detector.jam_guard
-                && self.jammed(self.s.slot_of[i] as usize, cmd, g)
+                && self.jammed(self.s.slot_of[i] as usize, look, g)
             {
                 continue;
             }
@@ -1227,7 +1296,7 @@ impl SphController {
         self.observe(obs);
         let count = self.sort_into_slots(obs);
         self.pass_density(count, level);
-        self.record_detections();
+        self.record_detections(&obs.targets);
         self.refresh_points();
         self.pass_stress(count);
         self.pass_force(count);
