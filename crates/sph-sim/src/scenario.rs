@@ -73,7 +73,8 @@ use crate::error::SimError;
 use crate::profile::ProfileName;
 
 /// Names of the built-in scenarios, in the order of the paper (Table I fields, then the
-/// real-robot fields of Table II, then variants).
+/// real-robot fields of Table II, then variants: the doorway, and Entry, Dense pillar and Pocket
+/// maze with 16 and 24 robots).
 pub const BUILTIN_NAMES: &[&str] = &[
     "entry",
     "dense_pillar",
@@ -82,6 +83,12 @@ pub const BUILTIN_NAMES: &[&str] = &[
     "real_dense_pillar",
     "real_pocket_maze",
     "entry_doorway",
+    "entry_16",
+    "entry_24",
+    "dense_pillar_16",
+    "dense_pillar_24",
+    "pocket_maze_16",
+    "pocket_maze_24",
 ];
 
 /// The four simulated fields of the paper's Table I, in its column order.
@@ -95,6 +102,12 @@ const BUILTIN_SOURCES: &[(&str, &str)] = &[
     ("real_dense_pillar", include_str!("../../../scenarios/real_dense_pillar.toml")),
     ("real_pocket_maze", include_str!("../../../scenarios/real_pocket_maze.toml")),
     ("entry_doorway", include_str!("../../../scenarios/entry_doorway.toml")),
+    ("entry_16", include_str!("../../../scenarios/entry_16.toml")),
+    ("entry_24", include_str!("../../../scenarios/entry_24.toml")),
+    ("dense_pillar_16", include_str!("../../../scenarios/dense_pillar_16.toml")),
+    ("dense_pillar_24", include_str!("../../../scenarios/dense_pillar_24.toml")),
+    ("pocket_maze_16", include_str!("../../../scenarios/pocket_maze_16.toml")),
+    ("pocket_maze_24", include_str!("../../../scenarios/pocket_maze_24.toml")),
 ];
 
 /// Radius of the robots' circular cap, m: the 45 mm cap the authors fitted to the 32 mm toio
