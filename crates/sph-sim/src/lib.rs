@@ -42,6 +42,7 @@ pub mod bench;
 pub mod controllers;
 pub mod convert;
 pub mod error;
+pub mod fieldgen;
 pub mod paper;
 pub mod plot;
 pub mod profile;

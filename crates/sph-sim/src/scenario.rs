@@ -55,9 +55,13 @@
 //! h = 0.25
 //! ```
 //!
-//! Validation (all errors name the file, the key and what was expected): positive sizes and
-//! radii, a start rectangle and goal inside the field, no obstacle overlapping the start
-//! rectangle or the goal disc, and a start rectangle big enough for the robots.
+//! Validation (all errors name the file, the key and what was expected; `scenario/validate.rs`):
+//! positive sizes and radii, a start rectangle and goal inside the field, no obstacle
+//! overlapping the start rectangle, a start rectangle big enough for the robots, and a goal
+//! that can hold them: obstacles may overlap the goal disc, but the goal point must be at
+//! least [`ROBOT_RADIUS`] from every obstacle and from the field's edges, and the free part of
+//! the disc must hold `robots.count` robots by the packing rule of [`GoalCapacity`] (an empty
+//! 0.15 m disc holds 30).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -101,6 +105,44 @@ const BUILTIN_SOURCES: &[(&str, &str)] = &[
 /// Radius of the robots' circular cap, m: the 45 mm cap the authors fitted to the 32 mm toio
 /// cube "to reduce snagging" (paper §IV; paper.md §2.1).
 pub const ROBOT_RADIUS: Real = 0.0225;
+
+/// Density of the densest packing of equal discs in the plane (hexagonal, π/(2√3) ≈ 0.9069):
+/// at most `0.9069 · A / (π r²)` body centres at spacing `2r` fit a region of area `A` (up to
+/// the region's boundary). Used by the goal-capacity rule, see [`GoalCapacity`].
+pub const GOAL_PACKING_DENSITY: Real = 0.9069;
+
+/// Safety factor of the goal-capacity rule: a swarm held by its controller does not reach the
+/// hexagonal packing (its robots keep the controller's own spacing and jostle), so only 0.75
+/// of it is counted. With it, a 0.15 m goal disc (the paper's) holds 30 robots, and 40 do not fit.
+pub const GOAL_PACKING_SAFETY: Real = 0.75;
+
+/// How many robots the goal disc can hold ([`Scenario::goal_capacity`]).
+///
+/// The success test wants every robot's body *centre* within `goal.radius` of the goal point,
+/// so the region counted is the set of centre positions in the disc that a robot can occupy:
+/// at least [`ROBOT_RADIUS`] from every obstacle and from the field's walls (the caps may stick
+/// out of the disc). Its area `A` is estimated on a grid of 120 × 120 cells over the disc, and
+///
+/// `robots = max(1, ⌊GOAL_PACKING_SAFETY · GOAL_PACKING_DENSITY · A / (π ROBOT_RADIUS²)⌋)`
+///
+/// (0 when no centre position is free). An empty disc of radius R therefore holds
+/// `⌊0.68 · (R / 0.0225)²⌋` robots: 30 at the paper's 0.15 m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GoalCapacity {
+    /// Area of the disc, m².
+    pub disc_area_m2: Real,
+    /// Area of the free centre positions in the disc, m².
+    pub free_area_m2: Real,
+    /// Robots the disc holds by the rule above.
+    pub robots: usize,
+}
+
+/// The smallest goal radius, m, whose *empty* disc holds `count` robots by the rule of
+/// [`GoalCapacity`] (rounded up to the millimetre).
+pub fn min_goal_radius(count: usize) -> Real {
+    let r = ROBOT_RADIUS * (count as Real / (GOAL_PACKING_SAFETY * GOAL_PACKING_DENSITY)).sqrt();
+    (r * 1000.0).ceil() / 1000.0
+}
 
 /// A scenario: field, start area, goal, robots, physics and obstacles.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

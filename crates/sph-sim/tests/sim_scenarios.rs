@@ -98,7 +98,8 @@ fn obstacle_over_start_or_goal_is_rejected() {
     let (_, key, msg) = err_of(&GOOD.replace("centre = [0.45, 0.45]", "centre = [0.65, 0.45]"));
     assert_eq!(key, "obstacles[0]");
     assert!(msg.contains("goal"), "{msg}");
-    // A box rotated onto the goal disc is caught too.
+    // A box from the start area into the goal disc is caught (at the start area); turned
+    // upright it is clear of both.
     let rotated = GOOD.replace(
         "type = \"circle\"\ncentre = [0.45, 0.45]\nradius = 0.1",
         "type = \"box\"\ncentre = [0.45, 0.45]\nsize = [0.5, 0.02]\nangle_deg = 0.0",

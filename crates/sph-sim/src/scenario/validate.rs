@@ -3,12 +3,16 @@
 
 use rapier2d::math::Pose;
 use rapier2d::parry::query;
-use rapier2d::parry::shape::{Ball, Cuboid};
+use rapier2d::parry::shape::Cuboid;
 use sph_core::Real;
 
-use super::{Obstacle, Scenario, convex_ccw};
+use super::{
+    GOAL_PACKING_DENSITY, GOAL_PACKING_SAFETY, GoalCapacity, Obstacle, ROBOT_RADIUS, Scenario, convex_ccw,
+    min_goal_radius,
+};
 use crate::convert::vec_from_array;
 use crate::error::SimError;
+use crate::fieldgen::search::Grid;
 
 impl Scenario {
     /// Check every rule of the schema. Called by the loaders; call it again after editing a
@@ -134,8 +138,7 @@ impl Scenario {
             0.5 * (self.start.min[0] + self.start.max[0]),
             0.5 * (self.start.min[1] + self.start.max[1]),
         ]));
-        let goal_shape = Ball::new(self.goal.radius);
-        let goal_pose = Pose::from_translation(vec_from_array(self.goal.point));
+        let goal_point = vec_from_array(self.goal.point);
         for (k, o) in self.obstacles.iter().enumerate() {
             let key = |field: &str| format!("obstacles[{k}].{field}");
             match o {
@@ -191,16 +194,43 @@ impl Scenario {
                         ),
                     );
                 }
-                if hits(&goal_pose, &goal_shape) {
+                let to_goal = shape.distance_to_point(pose, goal_point, true);
+                if to_goal < ROBOT_RADIUS {
                     return err(
                         &format!("obstacles[{k}]"),
                         format!(
-                            "expected obstacles clear of the goal disc (centre {:?}, radius {} m), but this one overlaps it",
-                            self.goal.point, self.goal.radius
+                            "expected the goal point {:?} free for a robot (no obstacle within the robot radius {ROBOT_RADIUS} m of it; an obstacle may overlap the rest of the goal disc), but this one is {:.4} m from it",
+                            self.goal.point, to_goal
                         ),
                     );
                 }
             }
+        }
+        let [gx, gy] = self.goal.point;
+        let to_edge = gx.min(gy).min(f.width - gx).min(f.height - gy);
+        if to_edge < ROBOT_RADIUS {
+            return err(
+                "goal.point",
+                format!(
+                    "expected the goal point at least the robot radius {ROBOT_RADIUS} m from the field's edges, got {to_edge:.4} m"
+                ),
+            );
+        }
+        let cap = self.goal_capacity()?;
+        if r.count > cap.robots {
+            return err(
+                "goal.radius",
+                format!(
+                    "goal disc too small for robots.count = {} robots: its free part for body centres ({:.4} m² of the {:.4} m² disc of radius {} m, after obstacles and field walls grown by the robot radius {ROBOT_RADIUS} m) holds at most {} (hexagonal density {GOAL_PACKING_DENSITY} × safety {GOAL_PACKING_SAFETY}); expected a goal.radius of at least {:.3} m for {} robots on an empty disc, or fewer robots",
+                    r.count,
+                    cap.free_area_m2,
+                    cap.disc_area_m2,
+                    self.goal.radius,
+                    cap.robots,
+                    min_goal_radius(r.count),
+                    r.count
+                ),
+            );
         }
         for (name, table) in &self.controllers {
             let key = format!("controllers.{name}");
@@ -218,6 +248,40 @@ impl Scenario {
     }
 }
 
+impl Scenario {
+    /// How many robots the goal disc holds, after the obstacles and walls that overlap it (the
+    /// rule is in [`GoalCapacity`]). [`Scenario::validate`] refuses `robots.count` above it.
+    ///
+    /// # Errors
+    /// [`SimError::Scenario`] for an obstacle without a shape (a non-convex polygon).
+    pub fn goal_capacity(&self) -> Result<GoalCapacity, SimError> {
+        const N: usize = 120;
+        let radius = self.goal.radius;
+        let [gx, gy] = self.goal.point;
+        let cell = 2.0 * radius / N as Real;
+        let mut grid = Grid::new(gx - radius, gy - radius, cell, N, N);
+        grid.block_field_edges(self.field.width, self.field.height, ROBOT_RADIUS);
+        grid.block_shapes(&self.obstacle_shapes()?, ROBOT_RADIUS);
+        let g = vec_from_array(self.goal.point);
+        let mut free = 0usize;
+        for j in 0..N {
+            for i in 0..N {
+                if !grid.blocked[j * N + i] && (grid.centre(i, j) - g).length() <= radius {
+                    free += 1;
+                }
+            }
+        }
+        let free_area_m2 = free as Real * cell * cell;
+        let robot_area = sph_core::math::PI * ROBOT_RADIUS * ROBOT_RADIUS;
+        let fit = (GOAL_PACKING_SAFETY * GOAL_PACKING_DENSITY * free_area_m2 / robot_area).floor() as usize;
+        Ok(GoalCapacity {
+            disc_area_m2: sph_core::math::PI * radius * radius,
+            free_area_m2,
+            robots: if free == 0 { 0 } else { fit.max(1) },
+        })
+    }
+}
+
 fn controller_names() -> String {
     sph_core::registry::ControllerKind::ALL.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ")
 }
@@ -227,5 +291,87 @@ fn finite_point(origin: &str, key: &str, p: [Real; 2]) -> Result<(), SimError> {
         Ok(())
     } else {
         Err(SimError::scenario(origin, key, format!("expected a finite point [x, y] in m, got {p:?}")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 1.5 m field whose 0.48 m start square holds 47 robots; the goal disc (radius 0.15 m)
+    /// at (0.9, 0.9), `extra` appended (obstacles).
+    fn field(count: usize, extra: &str) -> Result<Scenario, SimError> {
+        let text = format!(
+            "name = \"t\"\nfield = {{ width = 1.5, height = 1.5 }}\nstart = {{ min = [0.02, 0.02], max = [0.50, 0.50] }}\n\
+             goal = {{ point = [0.9, 0.9] }}\nrobots = {{ count = {count} }}\n{extra}"
+        );
+        Scenario::from_toml_str(&text, "t.toml")
+    }
+
+    fn circle(x: Real, y: Real, r: Real) -> String {
+        format!("[[obstacles]]\ntype = \"circle\"\ncentre = [{x}, {y}]\nradius = {r}\n")
+    }
+
+    #[test]
+    fn an_obstacle_may_overlap_the_goal_disc_but_not_its_point() {
+        // Overlaps the disc (centres 0.14 m apart, radii 0.15 + 0.07), 0.07 m from the point.
+        let s = field(8, &circle(0.9, 1.04, 0.07)).unwrap();
+        let cap = s.goal_capacity().unwrap();
+        assert!(cap.free_area_m2 < 0.9 * cap.disc_area_m2, "{cap:?}");
+        assert!(cap.robots >= 8, "{cap:?}");
+        // Covering the point, or within a robot radius of it: refused, naming the obstacle.
+        for c in [circle(0.92, 0.9, 0.05), circle(0.9, 0.97, 0.05)] {
+            match field(8, &c) {
+                Err(SimError::Scenario { file, key, message }) => {
+                    assert_eq!((file.as_str(), key.as_str()), ("t.toml", "obstacles[0]"));
+                    assert!(message.contains("goal point"), "{message}");
+                }
+                other => panic!("expected a refusal, got {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn the_paper_goal_disc_holds_8_16_24_robots_but_not_40() {
+        for n in [8, 16, 24] {
+            field(n, "").unwrap_or_else(|e| panic!("{n}: {e}"));
+        }
+        let cap = field(8, "").unwrap().goal_capacity().unwrap();
+        assert_eq!(cap.robots, 30, "{cap:?}");
+        let mut s = field(8, "").unwrap();
+        s.robots.count = 40;
+        match s.validate("forty.toml") {
+            Err(SimError::Scenario { file, key, message }) => {
+                assert_eq!((file.as_str(), key.as_str()), ("forty.toml", "goal.radius"));
+                assert!(
+                    message.contains("robots.count = 40") && message.contains("holds at most 30"),
+                    "{message}"
+                );
+            }
+            other => panic!("expected a refusal, got {other:?}"),
+        }
+        // The radius the message asks for is enough.
+        s.goal.radius = min_goal_radius(40);
+        s.validate("forty.toml").unwrap();
+    }
+
+    #[test]
+    fn obstacles_and_walls_shrink_the_capacity() {
+        // A goal point 0.05 m from the field's corner: about a third of the disc is inside.
+        let mut s = field(12, "").unwrap();
+        s.goal.point = [1.45, 1.45];
+        let cap = s.goal_capacity().unwrap();
+        assert!(cap.robots < 12, "{cap:?}");
+        let e = s.validate("corner.toml").unwrap_err().to_string();
+        assert!(e.contains("corner.toml") && e.contains("goal.radius"), "{e}");
+        // Two boxes 0.05 m apart over the goal disc leave the point free (0.025 m from each)
+        // and a 5 mm strip of centre positions: room for one robot.
+        let mut s = field(8, "").unwrap();
+        for y in [1.0, 0.8] {
+            s.obstacles.push(Obstacle::Box { centre: [0.9, y], size: [0.4, 0.15], angle_deg: 0.0 });
+        }
+        let cap = s.goal_capacity().unwrap();
+        assert_eq!(cap.robots, 1, "{cap:?}");
+        assert!(s.validate("big.toml").is_err());
     }
 }
