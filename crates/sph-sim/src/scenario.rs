@@ -34,6 +34,15 @@
 //! [physics]                          # optional; see PhysicsParams for every default
 //! friction = 0.5
 //!
+//! [generated]                        # optional: written by `sph-swarm fields generate`
+//! family = "walls"                   #   walls, pockets, forest, maze, mixed
+//! seed = 123                         #   the generator seed (file `walls-000123.toml`)
+//! generator_version = 1              #   fieldgen::GENERATOR_VERSION that wrote it
+//! needs_retreat = true               #   the start-centre→goal line meets an obstacle
+//! shortest_path_m = 0.8123           #   C-space shortest path, start centre → goal disc, m
+//! [generated.params]                 #   the draw (free keys per family; docs/fields.md)
+//! walls = 2
+//!
 //! [[obstacles]]                      # any number, each one of:
 //! type = "circle"                    #   centre, radius
 //! centre = [0.45, 0.45]
@@ -175,6 +184,32 @@ pub struct Scenario {
     /// each table is merged over that controller's defaults.
     #[serde(default)]
     pub controllers: BTreeMap<String, toml::Table>,
+    /// Provenance of a generated field (`[generated]`); `None` in hand-written files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generated: Option<Generated>,
+}
+
+/// The `[generated]` table: where a generated field came from and what the generator knows
+/// about it ([`crate::fieldgen`], docs/fields.md). Absent in hand-written files; nothing in
+/// the simulator reads it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Generated {
+    /// The family (`walls`, `pockets`, `forest`, `maze`, `mixed`).
+    pub family: String,
+    /// The generator seed: the same family, seed and `generator_version` give the same file.
+    pub seed: u64,
+    /// [`crate::fieldgen::GENERATOR_VERSION`] of the generator that wrote the file.
+    pub generator_version: u32,
+    /// Whether the straight segment from the start area's centre to the goal point passes
+    /// within the robot radius of an obstacle ([`crate::fieldgen::needs_retreat`]).
+    pub needs_retreat: bool,
+    /// Length of the configuration-space shortest path from the start area's centre into the
+    /// goal disc, m ([`crate::fieldgen::shortest_path`]).
+    pub shortest_path_m: f64,
+    /// The values drawn for this field (family-specific keys, documented in docs/fields.md).
+    #[serde(default)]
+    pub params: toml::Table,
 }
 
 fn default_time_limit() -> Real {

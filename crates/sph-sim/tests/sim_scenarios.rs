@@ -185,3 +185,19 @@ fn overrides_keep_unnamed_options_of_their_own_controller() {
     let e = sph_sim::controllers::resolve_params(ControllerKind::SphObs, Some(&bad)).unwrap_err();
     assert!(e.contains("zeta_typo"), "{e}");
 }
+
+#[test]
+fn generated_table_is_optional_and_checked() {
+    let gen_ = "[generated]\nfamily = \"walls\"\nseed = 7\ngenerator_version = 1\nneeds_retreat = true\n\
+                shortest_path_m = 0.8\n[generated.params]\nwalls = 2\nslalom = true\n";
+    let s = Scenario::from_toml_str(&format!("{GOOD}\n{gen_}"), "gen.toml").unwrap();
+    let g = s.generated.as_ref().unwrap();
+    assert_eq!((g.family.as_str(), g.seed, g.needs_retreat), ("walls", 7, true));
+    assert_eq!(g.params.get("walls").and_then(|v| v.as_integer()), Some(2));
+    assert!(Scenario::from_toml_str(GOOD, "good.toml").unwrap().generated.is_none());
+    let (_, key, msg) = err_of(&format!("{GOOD}\n{}", gen_.replace("seed = 7", "seed = 7\nsed = 8")));
+    assert!(key.contains("generated"), "{key}");
+    assert!(msg.contains("sed"), "{msg}");
+    let (_, key, _) = err_of(&format!("{GOOD}\n{}", gen_.replace("0.8", "-1.0")));
+    assert_eq!(key, "generated.shortest_path_m");
+}

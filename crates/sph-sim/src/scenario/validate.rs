@@ -232,6 +232,17 @@ impl Scenario {
                 ),
             );
         }
+        if let Some(gen_) = &self.generated {
+            if gen_.family.is_empty() {
+                return err("generated.family", "expected a family name, got an empty string".to_owned());
+            }
+            if !(gen_.shortest_path_m.is_finite() && gen_.shortest_path_m >= 0.0) {
+                return err(
+                    "generated.shortest_path_m",
+                    format!("expected a length ≥ 0 m, got {}", gen_.shortest_path_m),
+                );
+            }
+        }
         for (name, table) in &self.controllers {
             let key = format!("controllers.{name}");
             let kind: sph_core::registry::ControllerKind = name.parse().map_err(|_| {
