@@ -3,11 +3,13 @@
 //! - `table`: the paper's Table I (four fields × five controllers) in simulation;
 //! - `run`: one scenario with one controller, with results JSON and a Fig. 4 plot;
 //! - `scenarios`: list the built-in fields, check scenario files;
+//! - `fields generate`: write generated, solvable scenario files (docs/fields.md);
 //! - `bench`: controller step time against swarm size (Fig. 6);
 //! - `params`: a controller's default parameters, every tunable value with its default;
 //! - `toio`: scan for toio Core Cubes, encode commands and decode notifications by hand.
 
 mod cli {
+    pub mod fields;
     pub mod plot;
     pub mod sim;
     pub mod toio;
@@ -33,6 +35,8 @@ enum Cmd {
     Run(cli::sim::RunArgs),
     /// List built-in scenarios, or check scenario files.
     Scenarios(cli::sim::ScenariosArgs),
+    /// Generated fields: `fields generate` writes solvable scenario files.
+    Fields(cli::fields::FieldsArgs),
     /// Controller step time against swarm size (paper Fig. 6).
     Bench(cli::sim::BenchArgs),
     /// Print a controller's default parameters as JSON (every field, with its value).
@@ -67,6 +71,7 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Table(a) => cli::sim::run_table(&a)?,
         Cmd::Run(a) => cli::sim::run_run(&a)?,
         Cmd::Scenarios(a) => cli::sim::run_scenarios(&a)?,
+        Cmd::Fields(a) => cli::fields::run(&a)?,
         Cmd::Bench(a) => cli::sim::run_bench(&a)?,
     }
     Ok(())

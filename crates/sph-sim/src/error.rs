@@ -66,6 +66,10 @@ pub enum SimError {
     /// Rendering a plot failed.
     #[error("plot: {0}")]
     Plot(String),
+    /// The field generator was given bad input (an unknown family, a count of 0, a seed out of
+    /// range, an output path that is not a directory) or found no valid field.
+    #[error("fields: {0}")]
+    FieldGen(String),
 }
 
 impl SimError {
