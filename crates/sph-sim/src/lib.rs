@@ -5,6 +5,7 @@
 //! the paper's protocol, metrics, checkpointed batch runs and plots.
 //!
 //! - [`scenario`]: the TOML scenario schema, validation and the built-in fields.
+//! - [`fieldgen`]: generated fields (five families), the solvability search, shortest paths.
 //! - [`profile`]: the `ideal` and `toio` robot profiles.
 //! - [`robot`]: latency, quantisation and first-order motor lag per substep.
 //! - [`world`]: the Rapier world, the drive model and contact queries.
