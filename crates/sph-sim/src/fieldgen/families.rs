@@ -481,14 +481,33 @@ fn pocket(c: GVec, dir: GVec, width: Real, depth: Real, th: Real, lip: Real) -> 
     Obstacle::Chain { points: pts.into_iter().map(qv).collect(), thickness: q(th), closed: false }
 }
 
-/// Draw one pocket at `(t, w)` of the travel frame; its params go into a table.
-fn draw_pocket(rng: &mut SplitMix64, d: &Layout, t: Real, w: Real, scale: Real) -> (Obstacle, toml::Table) {
+/// Where a pocket goes across the travel line.
+#[derive(Clone, Copy)]
+enum Across {
+    /// At this `w`.
+    At(Real),
+    /// Within ±0.3 × its half width of the line, so the line runs into its interior.
+    OnLine,
+}
+
+/// Draw one pocket at `t` along the travel frame; its params go into a table.
+fn draw_pocket(
+    rng: &mut SplitMix64,
+    d: &Layout,
+    t: Real,
+    across: Across,
+    scale: Real,
+) -> (Obstacle, toml::Table) {
     let (kind, angle) = mouth(rng);
     let width = q(range(rng, 0.15, 0.45) * scale);
     let depth = q(range(rng, 0.10, 0.30) * scale);
     let th = q(range(rng, 0.015, 0.03));
     let trap = width > 0.2 && chance(rng, 0.3);
     let lip = if trap { q(range(rng, 0.03, 0.5 * (width - 0.12))) } else { 0.0 };
+    let w = q(match across {
+        Across::At(w) => w,
+        Across::OnLine => range(rng, -0.3, 0.3) * 0.5 * width,
+    });
     // Facing the start: the mouth points back along −u; rotated by `angle`.
     let (s, c) = angle.to_radians().sin_cos();
     let back = -d.u();
@@ -502,7 +521,7 @@ fn draw_pocket(rng: &mut SplitMix64, d: &Layout, t: Real, w: Real, scale: Real) 
     p.insert("thickness".into(), pf(th));
     p.insert("trap".into(), toml::Value::Boolean(trap));
     p.insert("lip".into(), pf(lip));
-    p.insert("at".into(), parr(&[q(t), q(w)]));
+    p.insert("at".into(), parr(&[q(t), w]));
     (ob, p)
 }
 
@@ -520,31 +539,16 @@ fn pockets(rng: &mut SplitMix64, d: &mut Draft) {
     let (t0, t1) = d.layout.band();
     let n = if chance(rng, 0.35) { 2 } else { 1 };
     let mut tables = Vec::new();
-    let mid = 0.5 * (t0 + t1);
-    let t = mid + range(rng, -0.2, 0.2) * (t1 - t0);
-    let (ob, p) = draw_pocket(rng, &d.layout, t, 0.0, 1.0);
+    let t = 0.5 * (t0 + t1) + range(rng, -0.2, 0.2) * (t1 - t0);
+    let (ob, p) = draw_pocket(rng, &d.layout, t, Across::OnLine, 1.0);
     let half = p.get("width").and_then(toml::Value::as_float).unwrap_or(0.3) as Real * 0.5;
-    let w = q(range(rng, -0.3, 0.3) * half);
-    // Re-centre across the line by `w` (the draw above used 0): redraw from the same values.
-    let ob = match ob {
-        Obstacle::Chain { points, thickness, closed } => {
-            let off = d.layout.v() * w;
-            Obstacle::Chain {
-                points: points.into_iter().map(|p| [q(p[0] + off.x), q(p[1] + off.y)]).collect(),
-                thickness,
-                closed,
-            }
-        }
-        other => other,
-    };
-    let mut p = p;
-    p.insert("at".into(), parr(&[q(t), w]));
     d.obstacles.push(ob);
     tables.push(toml::Value::Table(p));
     if n == 2 {
+        // A smaller one beside the first, 0.15–0.35 m past its side.
         let t2 = range(rng, t0, t1);
         let w2 = sign(rng) * (half + range(rng, 0.15, 0.35));
-        let (ob, p) = draw_pocket(rng, &d.layout, t2, q(w2), 0.7);
+        let (ob, p) = draw_pocket(rng, &d.layout, t2, Across::At(w2), 0.7);
         d.obstacles.push(ob);
         tables.push(toml::Value::Table(p));
     }
@@ -776,34 +780,16 @@ fn maze(rng: &mut SplitMix64, d: &mut Draft) {
     let mut boxes = 0usize;
     for i in 1..cols {
         let xx = i as Real * cw;
-        let mut j = 0;
-        while j < rows {
-            if !vert[j][i] {
-                j += 1;
-                continue;
-            }
-            let j0 = j;
-            while j < rows && vert[j][i] {
-                j += 1;
-            }
-            let (a, b) = (j0 as Real * ch - 0.5 * th, j as Real * ch + 0.5 * th);
+        for (j0, j1) in runs(vert.iter().map(|row| row[i])) {
+            let (a, b) = (j0 as Real * ch - 0.5 * th, j1 as Real * ch + 0.5 * th);
             d.obstacles.push(wall(GVec::new(xx, a), GVec::new(xx, b), th));
             boxes += 1;
         }
     }
-    for j in 1..rows {
+    for (j, row) in horz.iter().enumerate().take(rows).skip(1) {
         let yy = j as Real * ch;
-        let mut i = 0;
-        while i < cols {
-            if !horz[j][i] {
-                i += 1;
-                continue;
-            }
-            let i0 = i;
-            while i < cols && horz[j][i] {
-                i += 1;
-            }
-            let (a, b) = (i0 as Real * cw - 0.5 * th, i as Real * cw + 0.5 * th);
+        for (i0, i1) in runs(row.iter().copied()) {
+            let (a, b) = (i0 as Real * cw - 0.5 * th, i1 as Real * cw + 0.5 * th);
             d.obstacles.push(wall(GVec::new(a, yy), GVec::new(b, yy), th));
             boxes += 1;
         }
@@ -817,6 +803,28 @@ fn maze(rng: &mut SplitMix64, d: &mut Draft) {
     p.insert("cleared".into(), pint(cleared));
     p.insert("wall_boxes".into(), pint(boxes));
     d.summary = format!("{cols} × {rows} grid maze");
+}
+
+/// The runs of `true` in `flags`, as half-open index ranges `(start, end)`.
+fn runs(flags: impl Iterator<Item = bool>) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut from = None;
+    let mut n = 0;
+    for (k, f) in flags.enumerate() {
+        match (f, from) {
+            (true, None) => from = Some(k),
+            (false, Some(a)) => {
+                out.push((a, k));
+                from = None;
+            }
+            _ => {}
+        }
+        n = k + 1;
+    }
+    if let Some(a) = from {
+        out.push((a, n));
+    }
+    out
 }
 
 /// Family `mixed`: 2–3 elements in successive bands along the travel line.
@@ -871,7 +879,7 @@ fn mixed(rng: &mut SplitMix64, d: &mut Draft) {
                 p.insert("thickness".into(), pf(th));
             }
             "pocket" => {
-                let (ob, pt) = draw_pocket(rng, &d.layout, t, 0.0, 0.8);
+                let (ob, pt) = draw_pocket(rng, &d.layout, t, Across::OnLine, 0.8);
                 d.obstacles.push(ob);
                 p.extend(pt);
             }

@@ -157,10 +157,12 @@ pub fn generate_set(families: FamilySet, count: usize, seed: u64) -> Result<Vec<
     if count == 0 {
         return Err(SimError::FieldGen("expected a count of at least 1 field, got 0".to_owned()));
     }
-    let last = seed
-        .checked_add(count as u64 - 1)
-        .filter(|&l| l <= i64::MAX as u64)
-        .ok_or_else(|| SimError::FieldGen(format!("seeds {seed}..{seed}+{count} go past {}", i64::MAX)))?;
-    let _ = last;
+    if seed.checked_add(count as u64 - 1).is_none_or(|last| last > i64::MAX as u64) {
+        return Err(SimError::FieldGen(format!(
+            "seeds {seed} to {seed} + {} go past {} (TOML integers are signed)",
+            count - 1,
+            i64::MAX
+        )));
+    }
     (0..count).into_par_iter().map(|i| generate(families.family_of(i), seed + i as u64)).collect()
 }
