@@ -352,6 +352,16 @@ impl Layout {
         (lo, hi)
     }
 
+    /// Whether every vertex of a chain or polygon (the centre of a disc or box) lies in the
+    /// field.
+    fn contains(&self, o: &Obstacle) -> bool {
+        let inside = |p: &[Real; 2]| p[0] >= 0.0 && p[1] >= 0.0 && p[0] <= self.width && p[1] <= self.height;
+        match o {
+            Obstacle::Chain { points, .. } | Obstacle::Polygon { points } => points.iter().all(inside),
+            Obstacle::Circle { centre, .. } | Obstacle::Box { centre, .. } => inside(centre),
+        }
+    }
+
     /// Whether a disc at `c` of radius `rho` keeps `gap` from the start area and leaves the goal
     /// point `goal_gap` clear.
     fn clear_of_start_and_goal(&self, c: GVec, rho: Real, gap: Real, goal_gap: Real) -> bool {
@@ -533,7 +543,7 @@ fn draw_pocket(
 /// | `width` | 0.15–0.45 m (interior; × 0.7 for the second) | from a narrow slot to wider than the paper's 0.42 m |
 /// | `depth` | 0.10–0.30 m (× 0.7 for the second) | around the paper's 0.22 m |
 /// | `trap`, `lip` | wider than 0.2 m: probability 0.3, lips of 0.03 m up to narrowing the mouth to 0.12 m | a bottle: easy in, hard out |
-/// | `at` | `(t, w)`: mid-band ± 20 %, `w` within ±0.3 × half the width (the second: beside the first) | the line runs into the first pocket's interior |
+/// | `at` | `(t, w)`: mid-band ± 20 %, `w` within ±0.3 × half the width; the second (probability 0.35) 0.15–0.35 m beside the first, wholly inside the field (5 tries, else none) | the line runs into the first pocket's interior |
 /// | `thickness` | 0.015–0.03 m | — |
 fn pockets(rng: &mut SplitMix64, d: &mut Draft) {
     let (t0, t1) = d.layout.band();
@@ -545,13 +555,20 @@ fn pockets(rng: &mut SplitMix64, d: &mut Draft) {
     d.obstacles.push(ob);
     tables.push(toml::Value::Table(p));
     if n == 2 {
-        // A smaller one beside the first, 0.15–0.35 m past its side.
-        let t2 = range(rng, t0, t1);
-        let w2 = sign(rng) * (half + range(rng, 0.15, 0.35));
-        let (ob, p) = draw_pocket(rng, &d.layout, t2, Across::At(w2), 0.7);
-        d.obstacles.push(ob);
-        tables.push(toml::Value::Table(p));
+        // A smaller one beside the first, 0.15–0.35 m past its side, on either side; up to 5
+        // tries to find a place with the whole pocket inside the field, else none.
+        for _ in 0..5 {
+            let t2 = range(rng, t0, t1);
+            let w2 = sign(rng) * (half + range(rng, 0.15, 0.35));
+            let (ob, p) = draw_pocket(rng, &d.layout, t2, Across::At(w2), 0.7);
+            if d.layout.contains(&ob) {
+                d.obstacles.push(ob);
+                tables.push(toml::Value::Table(p));
+                break;
+            }
+        }
     }
+    let n = tables.len();
     d.params.insert("pockets".into(), toml::Value::Array(tables));
     d.summary = format!("{n} U-pocket{}", if n > 1 { "s" } else { "" });
 }
