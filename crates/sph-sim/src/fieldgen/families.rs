@@ -1,7 +1,7 @@
 //! The field families and the layout they share: what is drawn, in which range, and why.
 //!
 //! Every length is in metres and every draw comes from one [`SplitMix64`] stream, so a draw is
-//! a pure function of the stream's seed. Values are rounded to 0.1 mm ([`q`]) before they are
+//! a pure function of the stream's seed. Values are rounded to 0.1 mm (`q`) before they are
 //! used, so the TOML text written from them reads back to exactly the same numbers.
 //!
 //! ## Layout (every family)
@@ -194,7 +194,8 @@ const START_HEADROOM: Real = 1.25;
 /// controller's 0.06 m rest spacing fills a disc of 0.17 m radius at 30 robots).
 pub fn goal_radius_for(count: usize) -> Real {
     let r = min_goal_radius(2 * count);
-    q(((r / 0.005).ceil() * 0.005).max(0.15))
+    // (less a hair, so that an exact multiple of 5 mm stays itself despite rounding)
+    q(((r / 0.005 - 1e-3).ceil() * 0.005).max(0.15))
 }
 
 /// Start area for `count` robots, m: `(along, across)` for an across/along `aspect`, with
@@ -921,4 +922,44 @@ fn mixed(rng: &mut SplitMix64, d: &mut Draft) {
     d.params.insert("element".into(), toml::Value::Array(tables));
     let list: Vec<_> = names.iter().filter_map(|n| n.as_str()).collect();
     d.summary = format!("mixed: {}", list.join(", "));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn runs_of_walls() {
+        let r = |v: &[bool]| runs(v.iter().copied());
+        assert_eq!(r(&[true, true, false, true]), vec![(0, 2), (3, 4)]);
+        assert_eq!(r(&[false, false]), vec![]);
+        assert_eq!(r(&[true]), vec![(0, 1)]);
+    }
+
+    #[test]
+    fn goal_radius_and_start_size_rules() {
+        assert_eq!(goal_radius_for(8), 0.15);
+        assert_eq!(goal_radius_for(15), 0.15);
+        assert_eq!(goal_radius_for(20), 0.175);
+        assert_eq!(goal_radius_for(30), 0.215);
+        // The start area holds the count by validate's rule, with the head-room.
+        for count in [8, 19, 30] {
+            for aspect in [1.0, 1.5, 2.0] {
+                let (along, across) = start_size_for(count, aspect);
+                let (uw, uh) = (along - 2.0 * ROBOT_RADIUS, across - 2.0 * ROBOT_RADIUS);
+                let rsa = START_COVERAGE * (uw + SPACING) * (uh + SPACING)
+                    / (sph_core::math::PI * 0.25 * SPACING * SPACING);
+                assert!(rsa >= 1.2 * count as Real, "{count} {aspect}: {rsa}");
+            }
+        }
+    }
+
+    #[test]
+    fn family_names_round_trip() {
+        for f in Family::ALL {
+            assert_eq!(f.name().parse::<FamilySet>(), Ok(FamilySet::One(f)));
+        }
+        assert_eq!(FamilySet::All.family_of(7), Family::Forest);
+        assert_eq!(q(0.123_456), 0.1235);
+    }
 }

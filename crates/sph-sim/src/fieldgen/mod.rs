@@ -12,7 +12,7 @@
 //!   parameters, units, ranges and reasons.
 //! - [`search`]: the configuration-space search ([`shortest_path`], [`needs_retreat`]), which
 //!   works on any scenario.
-//! - [`write`]: the TOML text and atomic writing.
+//! - [`write`](mod@write): the TOML text and atomic writing.
 //!
 //! A draw is accepted when the scenario it makes passes [`Scenario::validate`] and the search
 //! finds a path from the start area's centre into the goal disc; otherwise the generator draws
