@@ -98,7 +98,8 @@ fn obstacle_over_start_or_goal_is_rejected() {
     let (_, key, msg) = err_of(&GOOD.replace("centre = [0.45, 0.45]", "centre = [0.65, 0.45]"));
     assert_eq!(key, "obstacles[0]");
     assert!(msg.contains("goal"), "{msg}");
-    // A box rotated onto the goal disc is caught too.
+    // A box from the start area into the goal disc is caught (at the start area); turned
+    // upright it is clear of both.
     let rotated = GOOD.replace(
         "type = \"circle\"\ncentre = [0.45, 0.45]\nradius = 0.1",
         "type = \"box\"\ncentre = [0.45, 0.45]\nsize = [0.5, 0.02]\nangle_deg = 0.0",
@@ -183,4 +184,20 @@ fn overrides_keep_unnamed_options_of_their_own_controller() {
     let bad: toml::Table = toml::from_str("[detector]\nzeta_typo = 0.25\n").expect("valid TOML");
     let e = sph_sim::controllers::resolve_params(ControllerKind::SphObs, Some(&bad)).unwrap_err();
     assert!(e.contains("zeta_typo"), "{e}");
+}
+
+#[test]
+fn generated_table_is_optional_and_checked() {
+    let gen_ = "[generated]\nfamily = \"walls\"\nseed = 7\ngenerator_version = 1\nneeds_retreat = true\n\
+                shortest_path_m = 0.8\n[generated.params]\nwalls = 2\nslalom = true\n";
+    let s = Scenario::from_toml_str(&format!("{GOOD}\n{gen_}"), "gen.toml").unwrap();
+    let g = s.generated.as_ref().unwrap();
+    assert_eq!((g.family.as_str(), g.seed, g.needs_retreat), ("walls", 7, true));
+    assert_eq!(g.params.get("walls").and_then(|v| v.as_integer()), Some(2));
+    assert!(Scenario::from_toml_str(GOOD, "good.toml").unwrap().generated.is_none());
+    let (_, key, msg) = err_of(&format!("{GOOD}\n{}", gen_.replace("seed = 7", "seed = 7\nsed = 8")));
+    assert!(key.contains("generated"), "{key}");
+    assert!(msg.contains("sed"), "{msg}");
+    let (_, key, _) = err_of(&format!("{GOOD}\n{}", gen_.replace("0.8", "-1.0")));
+    assert_eq!(key, "generated.shortest_path_m");
 }
