@@ -175,6 +175,26 @@ fn read_checkpoint(
     Ok(done)
 }
 
+/// The configuration in the header of the checkpoint at `path`: `None` when the file does not
+/// exist or is empty (e.g. to explain a mismatch more precisely than [`run_batch`] can before
+/// resuming).
+///
+/// # Errors
+/// I/O errors, or a first line that is not a checkpoint header.
+pub fn checkpoint_config(path: &Path) -> Result<Option<serde_json::Value>, SimError> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let file = File::open(path).map_err(|e| SimError::io(path, e))?;
+    let Some(first) = BufReader::new(file).lines().next() else { return Ok(None) };
+    let first = first.map_err(|e| SimError::io(path, e))?;
+    let header: Header = serde_json::from_str(&first).map_err(|e| SimError::Checkpoint {
+        path: path.to_owned(),
+        message: format!("not a checkpoint header: {e}"),
+    })?;
+    Ok(Some(header.config))
+}
+
 /// Run every job's trials (in parallel on the current rayon pool) and summarise them.
 ///
 /// `config` describes the whole run (it is stored in the checkpoint header and must match

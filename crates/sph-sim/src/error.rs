@@ -60,6 +60,19 @@ pub enum SimError {
         /// What is wrong.
         message: String,
     },
+    /// A suite's directory of field files is unusable: unreadable, without `.toml` files, or
+    /// with files that fail validation (all of them listed).
+    #[error("fields directory {}: {message}", dir.display())]
+    Fields {
+        /// The directory.
+        dir: PathBuf,
+        /// What is wrong (every bad file, one a line).
+        message: String,
+    },
+    /// A suite's results do not fit its plan (a row for an unlisted field or controller), or
+    /// a resume that would mix results of different field files.
+    #[error("suite: {0}")]
+    Suite(String),
     /// Encoding or decoding JSON failed.
     #[error("json: {0}")]
     Json(#[from] serde_json::Error),

@@ -10,6 +10,8 @@
 //! - [`world`]: the Rapier world, the drive model and contact queries.
 //! - [`trial`]: one trial and its [`TrialRecord`].
 //! - [`batch`]: parallel, checkpointed batches of trials and their summary rows.
+//! - [`suite`]: every field file of a directory × controllers: Wilson intervals, time
+//!   ratios, failures by cause.
 //! - [`controllers`]: building registry controllers with scenario overrides.
 //! - [`plot`]: Fig. 4 (trajectories) and Fig. 6 (scaling) as SVG or PNG.
 //! - [`bench`](mod@bench): the Fig. 6 controller-step timing.
@@ -47,10 +49,11 @@ pub mod plot;
 pub mod profile;
 pub mod robot;
 pub mod scenario;
+pub mod suite;
 pub mod trial;
 pub mod world;
 
-pub use batch::{BatchOptions, Checkpoint, Job, Results, Row, run_batch, write_atomic};
+pub use batch::{BatchOptions, Checkpoint, Job, Results, Row, checkpoint_config, run_batch, write_atomic};
 pub use controllers::{ControllerFactory, ControllerSpec, DetectorSource};
 pub use error::SimError;
 pub use profile::{ProfileName, RobotProfile};

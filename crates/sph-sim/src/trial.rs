@@ -47,7 +47,13 @@ pub struct TrialOptions {
 }
 
 /// Everything measured in one trial.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// The end-state fields after `final_positions` (`max_centroid_departure_m` …
+/// `centroid_drift_final_m`) feed the suite's failure classification
+/// ([`crate::suite::classify`]); they are `#[serde(default)]`, so records written before them
+/// (checkpoints, results files) still load, with zeros. `Default` is an empty, invalid-looking
+/// record (seed 0, no success) for code that fills only some fields.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrialRecord {
     /// The trial seed.
@@ -78,10 +84,37 @@ pub struct TrialRecord {
     pub min_inter_robot_distance_m: f64,
     /// Body centres at the end, m.
     pub final_positions: Vec<[Real; 2]>,
+    /// Largest distance of the swarm's centroid (mean true body centre) outside the start
+    /// rectangle over every measurement, m (0 while it stays inside).
+    #[serde(default)]
+    pub max_centroid_departure_m: f64,
+    /// Robots whose body centre is in the goal disc at the end.
+    #[serde(default)]
+    pub robots_in_goal_final: usize,
+    /// At the end, how far the robot farthest from the goal point is outside the goal disc,
+    /// m: max over robots of (distance to the goal point − goal radius); ≤ 0 when every
+    /// robot is in the disc.
+    #[serde(default)]
+    pub max_goal_excess_final_m: f64,
+    /// The first time every robot was in the goal disc (whatever their speed), s.
+    #[serde(default)]
+    pub first_all_in_goal_s: Option<f64>,
+    /// The largest robot speed over the last control cycle, m/s (the success test's speed).
+    #[serde(default)]
+    pub final_max_speed_mps: f64,
+    /// How far the swarm's centroid moved over the last [`DRIFT_WINDOW_S`] of the trial (or
+    /// the whole trial, if shorter): the distance between its positions at both ends of that
+    /// window, m.
+    #[serde(default)]
+    pub centroid_drift_final_m: f64,
     /// Body centres every control cycle (`[cycle][robot]`), when requested.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trajectory: Option<Vec<Vec<[Real; 2]>>>,
 }
+
+/// The window of [`TrialRecord::centroid_drift_final_m`], s: 10 s, a tenth of the paper's
+/// time limit, long enough that a swarm which is only slow (0.005 m/s) still moves 5 cm.
+pub const DRIFT_WINDOW_S: f64 = 10.0;
 
 /// Draw the start poses (body centre, heading) of a trial.
 ///
@@ -234,6 +267,15 @@ pub struct Trial<C: Controller> {
     true_contacts: usize,
     wall_contacts: usize,
     trajectory: Option<Vec<Vec<[Real; 2]>>>,
+    /// The start rectangle, for the centroid's departure.
+    start: ([Real; 2], [Real; 2]),
+    goal_radius: Real,
+    max_departure: f64,
+    first_all_in: Option<f64>,
+    last_max_speed: Real,
+    /// The centroid at the last measurements, at most `drift_cycles + 1` of them.
+    centroids: std::collections::VecDeque<Vector>,
+    drift_cycles: usize,
     invalid: Option<String>,
     time_to_goal: Option<f64>,
     step_index: u64,
@@ -297,6 +339,13 @@ impl<C: Controller> Trial<C> {
             true_contacts: 0,
             wall_contacts: 0,
             trajectory: opts.record_trajectory.then(Vec::new),
+            start: (scenario.start.min, scenario.start.max),
+            goal_radius: scenario.goal.radius,
+            max_departure: 0.0,
+            first_all_in: None,
+            last_max_speed: 0.0,
+            centroids: std::collections::VecDeque::new(),
+            drift_cycles: (DRIFT_WINDOW_S / period as f64).round().max(1.0) as usize,
             invalid: None,
             time_to_goal: None,
             step_index: 0,
@@ -352,6 +401,23 @@ impl<C: Controller> Trial<C> {
         }
         if let Some(t) = self.trajectory.as_mut() {
             t.push(self.prev.iter().map(|p| na_to_array(*p)).collect());
+        }
+        // End-state bookkeeping for the failure classification (observes only: no number of
+        // the trial depends on it).
+        if n > 0 {
+            let c = self.prev.iter().fold(Vector::zeros(), |a, p| a + p) / n as Real;
+            let (lo, hi) = self.start;
+            let dx = (lo[0] - c.x).max(c.x - hi[0]).max(0.0);
+            let dy = (lo[1] - c.y).max(c.y - hi[1]).max(0.0);
+            self.max_departure = self.max_departure.max((dx as f64).hypot(dy as f64));
+            if self.centroids.len() > self.drift_cycles {
+                self.centroids.pop_front();
+            }
+            self.centroids.push_back(c);
+        }
+        self.last_max_speed = max_speed;
+        if all_in && self.first_all_in.is_none() {
+            self.first_all_in = Some(self.time());
         }
         if self.cycle > 0 && all_in && max_speed <= self.vmax_goal {
             self.time_to_goal = Some(self.time());
@@ -568,7 +634,23 @@ impl<C: Controller> Trial<C> {
             true_contacts: self.true_contacts,
             true_wall_contacts: self.wall_contacts,
             min_inter_robot_distance_m: if self.min_dist.is_finite() { self.min_dist } else { 0.0 },
+            robots_in_goal_final: final_positions
+                .iter()
+                .filter(|p| (na_from_array(**p) - self.goal).norm_squared() <= self.goal_r2)
+                .count(),
+            max_goal_excess_final_m: final_positions
+                .iter()
+                .map(|p| ((na_from_array(*p) - self.goal).norm() - self.goal_radius) as f64)
+                .reduce(f64::max)
+                .unwrap_or(0.0),
             final_positions,
+            max_centroid_departure_m: self.max_departure,
+            first_all_in_goal_s: self.first_all_in,
+            final_max_speed_mps: self.last_max_speed as f64,
+            centroid_drift_final_m: match (self.centroids.front(), self.centroids.back()) {
+                (Some(a), Some(b)) => (b - a).norm() as f64,
+                _ => 0.0,
+            },
             trajectory,
         }
     }

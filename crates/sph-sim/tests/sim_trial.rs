@@ -24,6 +24,12 @@ fn seeker_reaches_the_goal_on_an_empty_field_in_plausible_time() {
         for p in &r.final_positions {
             assert!(sph_sim::trial::distance(*p, [0.75, 0.45]) <= 0.15);
         }
+        // End state: everyone in the disc, slow, the centroid well out of the start square.
+        assert_eq!(r.robots_in_goal_final, 8);
+        assert!(r.max_goal_excess_final_m <= 0.0 && r.final_max_speed_mps <= 0.1, "{r:?}");
+        assert!(r.first_all_in_goal_s.is_some_and(|a| a <= t));
+        assert!(r.max_centroid_departure_m > 0.3, "{}", r.max_centroid_departure_m);
+        assert!(sph_sim::suite::classify(&r).is_none());
         // Start poses respect the protocol: inside the start square with margins, ≥ 5 cm apart.
         let start = &r.trajectory.as_ref().unwrap()[0];
         for (i, p) in start.iter().enumerate() {
@@ -55,6 +61,32 @@ fn barricade_blocks_a_goal_seeker_for_the_whole_time_limit() {
     }
     // The seeker ignores contacts unless it asks for them: no points.
     assert_eq!(r.collision_points_detected, 0);
+    // End state, checked against the trajectory: held at the wall (x = 0.44), no one at the
+    // goal; the centroid's departure and its drift over the last 10 s (100 cycles).
+    let t = r.trajectory.as_ref().unwrap();
+    let centroid = |row: &Vec<[f32; 2]>| {
+        let n = row.len() as f64;
+        [row.iter().map(|p| p[0] as f64).sum::<f64>() / n, row.iter().map(|p| p[1] as f64).sum::<f64>() / n]
+    };
+    let departure = t
+        .iter()
+        .map(|row| {
+            let c = centroid(row);
+            let dx = (0.05 - c[0]).max(c[0] - 0.25).max(0.0);
+            let dy = (0.35 - c[1]).max(c[1] - 0.55).max(0.0);
+            dx.hypot(dy)
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        (r.max_centroid_departure_m - departure).abs() < 1e-5,
+        "{} vs {departure}",
+        r.max_centroid_departure_m
+    );
+    let (a, b) = (centroid(&t[t.len() - 101]), centroid(&t[t.len() - 1]));
+    assert!((r.centroid_drift_final_m - (b[0] - a[0]).hypot(b[1] - a[1])).abs() < 1e-5);
+    assert_eq!(r.robots_in_goal_final, 0);
+    assert!(r.first_all_in_goal_s.is_none() && r.max_goal_excess_final_m > 0.1);
+    assert_eq!(sph_sim::suite::classify(&r), Some(sph_sim::suite::FailureCause::TimeoutInPocket));
 }
 
 #[test]

@@ -848,7 +848,8 @@ impl CubeLink for VirtualCube {
 /// *measured* positions (a cube's missing samples repeat its last known position, or its
 /// first, before it was seen). With `truth` (a virtual run) the contact counts are the
 /// world's and a cube outside the walls makes the trial invalid; without it (real cubes)
-/// they are 0.
+/// they are 0. The simulator's end-state fields (`max_centroid_departure_m` …) are left at
+/// their defaults.
 pub fn trial_record(
     report: &crate::bridge::BridgeReport,
     seed: u64,
@@ -908,6 +909,9 @@ pub fn trial_record(
             .map(|(p, f)| p.unwrap_or(*f))
             .collect(),
         trajectory: (!trajectory.is_empty()).then_some(trajectory),
+        // The simulator's end-state fields (for the suite's failure classification) are not
+        // measured by the bridge: left at their defaults.
+        ..Default::default()
     }
 }
 
