@@ -2,6 +2,8 @@
 //!
 //! - `table`: the paper's Table I (four fields × five controllers) in simulation;
 //! - `run`: one scenario with one controller, with results JSON and a Fig. 4 plot;
+//! - `suite`: every scenario file of a directory × controllers, with intervals and failure
+//!   causes;
 //! - `scenarios`: list the built-in fields, check scenario files;
 //! - `bench`: controller step time against swarm size (Fig. 6);
 //! - `params`: a controller's default parameters, every tunable value with its default;
@@ -10,6 +12,7 @@
 mod cli {
     pub mod plot;
     pub mod sim;
+    pub mod suite;
     pub mod toio;
 }
 
@@ -31,6 +34,9 @@ enum Cmd {
     Table(cli::sim::TableArgs),
     /// One scenario, one controller.
     Run(cli::sim::RunArgs),
+    /// Every scenario file of a directory with each controller: reachability with 95 % Wilson
+    /// intervals, times and failures by cause, per family, per robot count and overall.
+    Suite(cli::suite::SuiteArgs),
     /// List built-in scenarios, or check scenario files.
     Scenarios(cli::sim::ScenariosArgs),
     /// Controller step time against swarm size (paper Fig. 6).
@@ -66,6 +72,7 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Toio(args) => cli::toio::run(args)?,
         Cmd::Table(a) => cli::sim::run_table(&a)?,
         Cmd::Run(a) => cli::sim::run_run(&a)?,
+        Cmd::Suite(a) => cli::suite::run_suite(&a)?,
         Cmd::Scenarios(a) => cli::sim::run_scenarios(&a)?,
         Cmd::Bench(a) => cli::sim::run_bench(&a)?,
     }

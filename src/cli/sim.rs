@@ -28,7 +28,8 @@ use super::plot;
 #[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
     /// Robot profile: `ideal` (no lag, no latency) or `toio` (τ = 0.04 s, 0.15 s latency,
-    /// quantised speeds and poses). Default: ideal for `table`, the scenario's for `run`.
+    /// quantised speeds and poses). Default: ideal for `table` and `suite`, the scenario's
+    /// for `run`.
     #[arg(long)]
     pub profile: Option<String>,
     /// Override the robot–obstacle friction coefficient of every scenario.
@@ -146,18 +147,18 @@ pub struct BenchArgs {
     pub plot: Option<PathBuf>,
 }
 
-fn parse_profile(s: &str) -> Result<ProfileName> {
+pub(crate) fn parse_profile(s: &str) -> Result<ProfileName> {
     s.parse::<ProfileName>().map_err(anyhow::Error::from)
 }
 
-fn parse_controllers(names: &[String]) -> Result<Vec<ControllerKind>> {
+pub(crate) fn parse_controllers(names: &[String]) -> Result<Vec<ControllerKind>> {
     if names.is_empty() {
         return Ok(ControllerKind::ALL.to_vec());
     }
     names.iter().map(|n| n.parse::<ControllerKind>().map_err(anyhow::Error::from)).collect()
 }
 
-fn profile_for(model: &ModelArgs, name: ProfileName) -> RobotProfile {
+pub(crate) fn profile_for(model: &ModelArgs, name: ProfileName) -> RobotProfile {
     let mut p = name.profile();
     if let Some(l) = model.latency {
         p.latency = l;
@@ -172,7 +173,7 @@ fn profile_for(model: &ModelArgs, name: ProfileName) -> RobotProfile {
     p
 }
 
-fn apply_overrides(s: &mut Scenario, model: &ModelArgs) -> Result<()> {
+pub(crate) fn apply_overrides(s: &mut Scenario, model: &ModelArgs) -> Result<()> {
     if model.no_compensation {
         s.robots.compensate = None;
     }
@@ -215,15 +216,18 @@ fn progress(total: usize, what: &str) -> ProgressBar {
     bar
 }
 
-struct Plan {
-    specs: Vec<(String, Scenario, ControllerSpec)>,
-    profile: RobotProfile,
-    trials: usize,
-    seed: u64,
+/// The jobs of a batch command (`table`, `run`, `suite`): (name, scenario, controller) per
+/// job, the profile, the trials per job and the base seed.
+pub(crate) struct Plan {
+    pub(crate) specs: Vec<(String, Scenario, ControllerSpec)>,
+    pub(crate) profile: RobotProfile,
+    pub(crate) trials: usize,
+    pub(crate) seed: u64,
 }
 
 impl Plan {
-    fn config(&self, command: &str) -> serde_json::Value {
+    /// The run's configuration: stored in the checkpoint header and the results file.
+    pub(crate) fn config(&self, command: &str) -> serde_json::Value {
         serde_json::json!({
             "command": command,
             "sim_version": sph_sim::VERSION,
@@ -239,14 +243,16 @@ impl Plan {
         })
     }
 
-    fn run(
+    /// Run the jobs under `config` with a progress bar (`command` its label), checkpointed
+    /// beside `checkpoint_of`; returns the rows and the wall time, s.
+    pub(crate) fn run(
         &self,
+        config: &serde_json::Value,
         command: &str,
         checkpoint_of: Option<&Path>,
         resume: bool,
         threads: Option<usize>,
-    ) -> Result<(serde_json::Value, Vec<Row>, f64)> {
-        let config = self.config(command);
+    ) -> Result<(Vec<Row>, f64)> {
         let jobs: Vec<Job<'_>> = self
             .specs
             .iter()
@@ -264,10 +270,9 @@ impl Plan {
         };
         let bar = progress(jobs.len() * self.trials, command);
         let t0 = Instant::now();
-        let rows =
-            pool(threads)?.install(|| run_batch(&jobs, &opts, &config, cp.as_ref(), &|| bar.inc(1)))?;
+        let rows = pool(threads)?.install(|| run_batch(&jobs, &opts, config, cp.as_ref(), &|| bar.inc(1)))?;
         bar.finish_and_clear();
-        Ok((config, rows, t0.elapsed().as_secs_f64()))
+        Ok((rows, t0.elapsed().as_secs_f64()))
     }
 
     /// Re-run the plotted trial of each row with its trajectory (deterministic: same seed,
@@ -423,7 +428,8 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
     }
     let plan = Plan { specs, profile, trials: args.trials, seed: args.seed };
     let cp_base = args.json.as_deref().or(args.csv.as_deref());
-    let (config, rows, secs) = plan.run("table", cp_base, args.resume, args.model.threads)?;
+    let config = plan.config("table");
+    let (rows, secs) = plan.run(&config, "table", cp_base, args.resume, args.model.threads)?;
     let heading = format!(
         "Table I: {} trials per cell, seeds {}..{}, profile {} (ours; wall time {secs:.1} s)",
         args.trials,
@@ -475,7 +481,8 @@ pub fn run_run(args: &RunArgs) -> Result<()> {
     let profile = profile_for(&args.model, profile_name);
     let spec = ControllerSpec::for_scenario(kind, &s, &args.scenario)?.for_profile(&s, &profile)?;
     let plan = Plan { specs: vec![(label.clone(), s, spec)], profile, trials: args.trials, seed: args.seed };
-    let (config, rows, secs) = plan.run("run", args.json.as_deref(), args.resume, args.model.threads)?;
+    let config = plan.config("run");
+    let (rows, secs) = plan.run(&config, "run", args.json.as_deref(), args.resume, args.model.threads)?;
     let heading = format!(
         "{label} / {kind} / profile {}: {} trials (wall time {secs:.1} s)",
         profile.name, args.trials

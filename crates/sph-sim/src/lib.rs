@@ -14,6 +14,7 @@
 //!   ratios, failures by cause.
 //! - [`controllers`]: building registry controllers with scenario overrides.
 //! - [`plot`]: Fig. 4 (trajectories) and Fig. 6 (scaling) as SVG or PNG.
+//! - [`plot_suite`]: the suite's reachability by family with Wilson intervals.
 //! - [`bench`](mod@bench): the Fig. 6 controller-step timing.
 //! - [`paper`]: the paper's Table I/II numbers.
 //! - [`convert`]: the only glam ↔ nalgebra conversions.
@@ -46,6 +47,7 @@ pub mod convert;
 pub mod error;
 pub mod paper;
 pub mod plot;
+pub mod plot_suite;
 pub mod profile;
 pub mod robot;
 pub mod scenario;
