@@ -102,18 +102,18 @@ pub fn run_suite(args: &SuiteArgs) -> Result<()> {
         obj.insert("files".into(), serde_json::to_value(&entries)?);
     }
     let cp = Checkpoint::path_for(&args.json);
-    if args.resume {
-        if let Some(old) = checkpoint_config(&cp)? {
-            let old_files: Vec<FieldEntry> =
-                old.get("files").cloned().map(serde_json::from_value).transpose()?.unwrap_or_default();
-            let changed = changed_files(&old_files, &entries);
-            if !changed.is_empty() {
-                bail!(
-                    "{}: the field files changed since this checkpoint was made, so its results cannot be resumed:\n  {}\nremove the checkpoint or run without --resume",
-                    cp.display(),
-                    changed.join("\n  ")
-                );
-            }
+    if args.resume
+        && let Some(old) = checkpoint_config(&cp)?
+    {
+        let old_files: Vec<FieldEntry> =
+            old.get("files").cloned().map(serde_json::from_value).transpose()?.unwrap_or_default();
+        let changed = changed_files(&old_files, &entries);
+        if !changed.is_empty() {
+            bail!(
+                "{}: the field files changed since this checkpoint was made, so its results cannot be resumed:\n  {}\nremove the checkpoint or run without --resume",
+                cp.display(),
+                changed.join("\n  ")
+            );
         }
     }
     let (rows, secs) = plan.run(&config, "suite", Some(&args.json), args.resume, args.model.threads)?;

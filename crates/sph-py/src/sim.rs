@@ -325,6 +325,51 @@ impl PyTrial {
         pairs(py, &self.record.final_positions)
     }
 
+    /// Largest distance of the swarm's centroid outside the start rectangle over the trial, m.
+    #[getter]
+    fn max_centroid_departure(&self) -> f64 {
+        self.record.max_centroid_departure_m
+    }
+
+    /// Robots whose body centre is in the goal disc at the end.
+    #[getter]
+    fn robots_in_goal_final(&self) -> usize {
+        self.record.robots_in_goal_final
+    }
+
+    /// At the end, max over robots of (distance to the goal point - goal radius), m (<= 0
+    /// when every robot is in the disc).
+    #[getter]
+    fn max_goal_excess_final(&self) -> f64 {
+        self.record.max_goal_excess_final_m
+    }
+
+    /// The first time every robot was in the goal disc, whatever their speed, s (else None).
+    #[getter]
+    fn first_all_in_goal(&self) -> Option<f64> {
+        self.record.first_all_in_goal_s
+    }
+
+    /// The largest robot speed over the last control cycle, m/s.
+    #[getter]
+    fn final_max_speed(&self) -> f64 {
+        self.record.final_max_speed_mps
+    }
+
+    /// How far the swarm's centroid moved over the last 10 s of the trial, m.
+    #[getter]
+    fn centroid_drift_final(&self) -> f64 {
+        self.record.centroid_drift_final_m
+    }
+
+    /// Why the trial failed, as the suite classifies it ("never_left_start", "split_swarm",
+    /// "oscillating_at_goal", "timeout_in_pocket", "timeout_elsewhere", "invalid"); None for
+    /// a success.
+    #[getter]
+    fn failure_cause(&self) -> Option<&'static str> {
+        sph_sim::suite::classify(&self.record).map(|c| c.name())
+    }
+
     /// Body centres every control cycle, (T, N, 2), m, when recorded (else None).
     #[getter]
     fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray3<f64>>>> {

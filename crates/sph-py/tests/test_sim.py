@@ -153,6 +153,20 @@ def test_run_trials_summary_and_records() -> None:
     assert r.mean_path_length == pytest.approx(r.path_lengths.mean())
     assert r.trajectory is None and r.min_inter_robot_distance > 0
     assert "dense_pillar" in repr(t)
+    # End-state fields and the suite's failure cause, as in the record's dict.
+    d = r.to_dict()
+    assert r.robots_in_goal_final == d["robots_in_goal_final"] and 0 <= r.robots_in_goal_final <= n
+    assert r.max_centroid_departure == d["max_centroid_departure_m"] > 0
+    assert r.max_goal_excess_final == d["max_goal_excess_final_m"]
+    assert r.first_all_in_goal == d["first_all_in_goal_s"]
+    assert r.final_max_speed == d["final_max_speed_mps"] >= 0
+    assert r.centroid_drift_final == d["centroid_drift_final_m"] >= 0
+    causes = {"never_left_start", "split_swarm", "oscillating_at_goal", "timeout_in_pocket", "timeout_elsewhere", "invalid"}
+    for rec in t.records:
+        assert (rec.failure_cause is None) == rec.success
+        assert rec.failure_cause is None or rec.failure_cause in causes
+        if rec.success:
+            assert rec.robots_in_goal_final == n and rec.first_all_in_goal is not None
 
 
 def test_run_trials_is_deterministic_and_thread_independent() -> None:

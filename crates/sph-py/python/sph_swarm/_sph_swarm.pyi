@@ -269,6 +269,27 @@ class Trial:
     def final_positions(self) -> _FloatArray:
         """Final body centres, (N, 2), m."""
     @property
+    def max_centroid_departure(self) -> float:
+        """Largest distance of the centroid outside the start rectangle, m."""
+    @property
+    def robots_in_goal_final(self) -> int:
+        """Robots in the goal disc at the end."""
+    @property
+    def max_goal_excess_final(self) -> float:
+        """Farthest robot's distance outside the goal disc at the end, m."""
+    @property
+    def first_all_in_goal(self) -> Optional[float]:
+        """First time every robot was in the goal disc, s, or None."""
+    @property
+    def final_max_speed(self) -> float:
+        """Largest robot speed over the last cycle, m/s."""
+    @property
+    def centroid_drift_final(self) -> float:
+        """Centroid displacement over the last 10 s, m."""
+    @property
+    def failure_cause(self) -> Optional[str]:
+        """The suite's failure cause, or None for a success."""
+    @property
     def trajectory(self) -> Optional[_FloatArray]:
         """Body centres every cycle, (T, N, 2), m, or None."""
     @property

@@ -429,17 +429,25 @@ impl SuiteSummary {
     /// then overall; each line with reached/trials, the 95 % interval, mean and median time,
     /// time ratio and failure counts by cause.
     pub fn format_table(&self) -> String {
+        let label = |g: &GroupStats| match (&g.family, g.robots) {
+            (Some(f), _) => f.clone(),
+            (None, Some(n)) => format!("{n} robots"),
+            (None, None) => "overall".to_owned(),
+        };
+        let groups = || self.by_family.iter().chain(&self.by_count).chain(&self.overall);
+        let w = groups().map(|g| label(g).chars().count()).max().unwrap_or(0).max(5) + 2;
+        let wc = groups().map(|g| g.controller.len()).max().unwrap_or(0).max(10) + 2;
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "{:<16}{:<15}{:>9}{:>15}{:>8}{:>8}{:>7}  failures",
+            "{:<w$}{:<wc$}{:>9}{:>13}{:>8}{:>8}{:>7}  failures",
             "group", "controller", "reached", "95% CI", "mean s", "med s", "ratio"
         );
-        let line = |s: &mut String, label: String, g: &GroupStats| {
+        for g in groups() {
             let _ = writeln!(
                 s,
-                "{:<16}{:<15}{:>9}{:>15}{:>8}{:>8}{:>7}  {}",
-                label,
+                "{:<w$}{:<wc$}{:>9}{:>13}{:>8}{:>8}{:>7}  {}",
+                label(g),
                 g.controller,
                 format!("{}/{}", g.successes, g.trials),
                 format!("{:.2}–{:.2}", g.ci_low, g.ci_high),
@@ -448,15 +456,6 @@ impl SuiteSummary {
                 opt(g.time_ratio, 2),
                 cause_counts(&g.failures)
             );
-        };
-        for g in &self.by_family {
-            line(&mut s, g.family.clone().unwrap_or_default(), g);
-        }
-        for g in &self.by_count {
-            line(&mut s, format!("{} robots", g.robots.unwrap_or(0)), g);
-        }
-        for g in &self.overall {
-            line(&mut s, "overall".to_owned(), g);
         }
         s
     }
