@@ -50,7 +50,7 @@ pub struct TrialOptions {
 ///
 /// The end-state fields after `final_positions` (`max_centroid_departure_m` …
 /// `centroid_drift_final_m`) feed the suite's failure classification
-/// ([`crate::suite::classify`]); they are `#[serde(default)]`, so records written before them
+/// ([`crate::suite::classify()`]); they are `#[serde(default)]`, so records written before them
 /// (checkpoints, results files) still load, with zeros. `Default` is an empty, invalid-looking
 /// record (seed 0, no success) for code that fills only some fields.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
