@@ -677,3 +677,46 @@ pub fn run_trial(
 pub fn distance(a: [Real; 2], b: [Real; 2]) -> Real {
     sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn records_without_the_end_state_fields_still_load() {
+        let full = TrialRecord {
+            seed: 3,
+            valid: true,
+            final_positions: vec![[0.1, 0.2]],
+            max_centroid_departure_m: 0.4,
+            robots_in_goal_final: 1,
+            max_goal_excess_final_m: -0.1,
+            first_all_in_goal_s: Some(12.5),
+            final_max_speed_mps: 0.05,
+            centroid_drift_final_m: 0.2,
+            ..TrialRecord::default()
+        };
+        let mut v = serde_json::to_value(&full).unwrap();
+        assert_eq!(serde_json::from_value::<TrialRecord>(v.clone()).unwrap(), full);
+        let obj = v.as_object_mut().unwrap();
+        for k in [
+            "max_centroid_departure_m",
+            "robots_in_goal_final",
+            "max_goal_excess_final_m",
+            "first_all_in_goal_s",
+            "final_max_speed_mps",
+            "centroid_drift_final_m",
+        ] {
+            assert!(obj.remove(k).is_some(), "{k}");
+        }
+        let old: TrialRecord = serde_json::from_value(v).unwrap();
+        assert_eq!(
+            old,
+            TrialRecord { seed: 3, valid: true, final_positions: vec![[0.1, 0.2]], ..TrialRecord::default() }
+        );
+        // Unknown keys are still refused.
+        let mut bad = serde_json::to_value(&full).unwrap();
+        bad.as_object_mut().unwrap().insert("typo_m".into(), 1.0.into());
+        assert!(serde_json::from_value::<TrialRecord>(bad).is_err());
+    }
+}
