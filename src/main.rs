@@ -2,6 +2,8 @@
 //!
 //! - `table`: the paper's Table I (four fields × five controllers) in simulation;
 //! - `run`: one scenario with one controller, with results JSON and a Fig. 4 plot;
+//! - `suite`: every scenario file of a directory × controllers, with intervals and failure
+//!   causes;
 //! - `scenarios`: list the built-in fields, check scenario files;
 //! - `fields generate`: write generated, solvable scenario files (docs/fields.md);
 //! - `bench`: controller step time against swarm size (Fig. 6);
@@ -12,6 +14,7 @@ mod cli {
     pub mod fields;
     pub mod plot;
     pub mod sim;
+    pub mod suite;
     pub mod toio;
 }
 
@@ -33,6 +36,9 @@ enum Cmd {
     Table(cli::sim::TableArgs),
     /// One scenario, one controller.
     Run(cli::sim::RunArgs),
+    /// Every scenario file of a directory with each controller: reachability with 95 % Wilson
+    /// intervals, times and failures by cause, per family, per robot count and overall.
+    Suite(cli::suite::SuiteArgs),
     /// List built-in scenarios, or check scenario files.
     Scenarios(cli::sim::ScenariosArgs),
     /// Generated fields: `fields generate` writes solvable scenario files.
@@ -70,6 +76,7 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Toio(args) => cli::toio::run(args)?,
         Cmd::Table(a) => cli::sim::run_table(&a)?,
         Cmd::Run(a) => cli::sim::run_run(&a)?,
+        Cmd::Suite(a) => cli::suite::run_suite(&a)?,
         Cmd::Scenarios(a) => cli::sim::run_scenarios(&a)?,
         Cmd::Fields(a) => cli::fields::run(&a)?,
         Cmd::Bench(a) => cli::sim::run_bench(&a)?,
