@@ -46,12 +46,13 @@ pub struct SuiteField {
     pub hash: String,
 }
 
-/// The family of a field, from its file name: the part before the first `-`
-/// (`walls-000123.toml` → `walls`), else `other`.
-///
-/// Generated fields will carry a `[generated] family` key; once the scenario schema has it,
-/// that key replaces the file name here (the scenario is passed for that).
-pub fn family_of(file_name: &str, _scenario: &Scenario) -> String {
+/// The family of a field: its `[generated] family` when the field generator wrote it, else
+/// the part of the file name before the first `-` (`walls-000123.toml` → `walls`), else
+/// `other`.
+pub fn family_of(file_name: &str, scenario: &Scenario) -> String {
+    if let Some(g) = &scenario.generated {
+        return g.family.clone();
+    }
     let stem = file_name.strip_suffix(".toml").unwrap_or(file_name);
     match stem.split_once('-') {
         Some((prefix, _)) if !prefix.is_empty() => prefix.to_owned(),
@@ -61,17 +62,27 @@ pub fn family_of(file_name: &str, _scenario: &Scenario) -> String {
 
 /// The time the swarm needs at least, s: the shortest path length over [`V_MAX_MPS`].
 ///
-/// For now the path is the straight line from the start rectangle's centre to the goal point,
-/// less the goal radius (a robot is done at the disc's edge): a lower bound on any path round
-/// the obstacles, so `time_ratio` ≥ the true ratio. The field generator's `[generated]
-/// shortest_path_m` (the configuration-space path length) replaces that distance here once
-/// the scenario schema has it. `None` when the start centre is already within the goal
-/// radius (no meaningful ratio).
+/// The path is the configuration-space shortest path from the start rectangle's centre into
+/// the goal disc: the generator's `[generated] shortest_path_m` when the file has it, else
+/// the same search run here ([`crate::fieldgen::shortest_path`]). When the search finds no
+/// path (or fails), the straight line to the disc's edge stands in, a lower bound on any
+/// path. `None` when the start centre is already inside the goal disc (no meaningful ratio).
 pub fn shortest_path_time(scenario: &Scenario) -> Option<f64> {
+    let d = match &scenario.generated {
+        Some(g) => g.shortest_path_m,
+        None => match crate::fieldgen::shortest_path(scenario) {
+            Ok(Some(d)) => d,
+            _ => straight_line_to_goal(scenario),
+        },
+    };
+    (d > 0.0).then_some(d / V_MAX_MPS)
+}
+
+/// The straight line from the start rectangle's centre to the goal disc's edge, m.
+fn straight_line_to_goal(scenario: &Scenario) -> f64 {
     let (lo, hi, g) = (scenario.start.min, scenario.start.max, scenario.goal.point);
     let c = [0.5 * (decimal(lo[0]) + decimal(hi[0])), 0.5 * (decimal(lo[1]) + decimal(hi[1]))];
-    let d = (decimal(g[0]) - c[0]).hypot(decimal(g[1]) - c[1]) - decimal(scenario.goal.radius);
-    (d > 0.0).then_some(d / V_MAX_MPS)
+    (decimal(g[0]) - c[0]).hypot(decimal(g[1]) - c[1]) - decimal(scenario.goal.radius)
 }
 
 /// An `f32` read as the decimal it prints as (0.15, not 0.150000006), in `f64`.
@@ -508,16 +519,30 @@ mod tests {
         assert_eq!(family_of("pillars-a-b.toml", &s), "pillars");
         assert_eq!(family_of("entry.toml", &s), "other");
         assert_eq!(family_of("-x.toml", &s), "other");
+        // A generated field names its family whatever the file is called.
+        let g = crate::fieldgen::generate(crate::fieldgen::Family::Maze, 5).unwrap().scenario;
+        assert_eq!(family_of("renamed.toml", &g), "maze");
     }
 
     #[test]
-    fn shortest_path_is_the_straight_line_less_the_goal_radius() {
-        // Start centre (0.15, 0.45), goal (0.75, 0.45), radius 0.15: 0.45 m at 0.2 m/s.
+    fn shortest_path_goes_round_the_obstacles() {
+        // Start centre (0.15, 0.45), goal (0.75, 0.45), radius 0.15: the straight line to the
+        // disc's edge is 0.45 m (2.25 s at 0.2 m/s), but the Entry disc sits on it.
         let s = Scenario::builtin("entry").unwrap();
-        assert!((shortest_path_time(&s).unwrap() - 2.25).abs() < 1e-6);
-        let mut t = s.clone();
-        t.goal.radius = 0.7;
-        assert_eq!(shortest_path_time(&t), None);
+        let t = shortest_path_time(&s).unwrap();
+        assert!(t > 2.25 + 0.05 && t < 3.0, "{t}");
+        // Without the disc, the straight line.
+        let mut free = s.clone();
+        free.obstacles.clear();
+        assert!((shortest_path_time(&free).unwrap() - 2.25).abs() < 0.02);
+        // A generated field's own length wins.
+        let g = crate::fieldgen::generate(crate::fieldgen::Family::Walls, 3).unwrap().scenario;
+        let m = g.generated.as_ref().unwrap().shortest_path_m;
+        assert_eq!(shortest_path_time(&g), Some(m / V_MAX_MPS));
+        // The start centre inside the goal disc: no ratio.
+        let mut near = s.clone();
+        near.goal.radius = 0.7;
+        assert_eq!(shortest_path_time(&near), None);
     }
 
     #[test]
@@ -577,7 +602,10 @@ mod tests {
         assert_eq!(out.len(), 6);
         assert_eq!((out[0].row.scenario.as_str(), out[0].row.controller.as_str()), ("a-1", "sph-obs"));
         assert_eq!(out[1].row.controller, "rvo");
-        assert!((out[0].time_ratio.unwrap() - 2.0).abs() < 1e-12); // 4.5 s over 2.25 s
+        // 4.5 s over the field's shortest-path time (a little over 2.25 s round the Entry disc).
+        let spt = shortest_path_time(&fields[0].scenario).unwrap();
+        assert!((out[0].time_ratio.unwrap() - 4.5 / spt).abs() < 1e-12);
+        assert!(out[0].time_ratio.unwrap() < 2.0);
         assert_eq!(out[1].median_time, Some(6.75));
         assert_eq!(out[0].failures[&FailureCause::TimeoutInPocket].count, 2);
         let fam: Vec<_> = sum
