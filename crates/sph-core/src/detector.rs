@@ -93,23 +93,22 @@ pub struct DetectorParams {
     pub command: DetectorCommand,
     /// Where the point is placed.
     pub placement: PointPlacement,
-    /// Optional guard against robot–robot jams (paper.md §1.4, off by default): a detection
-    /// is ignored while another robot's effective centre lies within this distance (m) and
-    /// ahead of the commanded direction (within ±60°). Typical 2r + 5 mm = 0.05.
+    /// Optional guard against robot–robot jams (off by default): a detection is ignored while
+    /// another robot's effective centre lies within this distance (m) and within ±60° of the
+    /// commanded direction.
     ///
-    /// `None` here and in the paper reading; 0.05 in [`crate::sph::SphParams::default`]: with
-    /// slide detection a robot pushed sideways by its neighbours in a clog (doorway, pillar
-    /// gap) would otherwise record points inside the free passage. Measured (Table I, ideal,
-    /// 50 trials; default against the default with `None`): Entry 50/50 6.14 s (50/50 6.05 s),
-    /// Dense pillar 50/50 7.76 s (50/50 9.29 s), Barricade 50/50 10.13 s (50/50 9.93 s),
-    /// Pocket maze 50/50 33.9 s (50/50 31.4 s), Entry doorway 49/50 9.43 s (48/50 9.66 s);
-    /// `toio` profile Dense pillar 18/20 (5/20).
+    /// `None` here and in the paper reading. [`crate::sph::SphParams::default`]: 0.075 =
+    /// 2(r + d) + 5 mm, the largest distance between the effective centres of two robots
+    /// whose caps touch (r = 0.0225 m cap radius, d = 0.0125 m centre offset). With slide
+    /// detection a robot pushed by its neighbours in a clog (doorway, pillar gap) would
+    /// otherwise record points inside the free passage; at 2r + 5 mm = 0.05 the guard missed
+    /// the touching pairs whose effective centres point apart, and swarms of 16–24 robots
+    /// filled their own start and goal areas with points. Measured (Table I, ideal, 50 trials;
+    /// the guard at 0.05 against `None`): Entry 50/50 6.14 s (50/50
+    /// 6.05 s), Dense pillar 50/50 7.76 s (50/50 9.29 s), Barricade 50/50 10.13 s (50/50
+    /// 9.93 s), Pocket maze 50/50 33.9 s (50/50 31.4 s); `toio` profile Dense pillar 18/20
+    /// (5/20). The effect of 0.075 against 0.05: docs/extensions.md §4.
     pub jam_guard: Option<Real>,
-    /// The jam guard looks along the tracking gap `v_cmd − v'` instead of the command: a robot
-    /// pushed by a neighbour moves away from it, so its gap points at the pusher, from
-    /// whichever side; a robot stopped by an obstacle has its gap towards the obstacle. Only
-    /// with [`GapMeasure::Velocity`]; default false (look along the command).
-    pub jam_along_gap: bool,
     /// Extension (not in the paper): the stagnation detector, see [`StagnationParams`].
     /// `None` (the paper): only the tracking gap of eq. 12 records points.
     pub stagnation: Option<StagnationParams>,
@@ -160,22 +159,11 @@ pub struct StagnationParams {
     /// `toio` profile give the same successes and times with and without the gate on all six
     /// built-in fields and the doorway variant (the gate never bites there).
     pub near_points_only: bool,
-    /// Queue guard: no stagnation point while another robot's effective centre lies within the
-    /// jam-guard distance ([`DetectorParams::jam_guard`]) and within ±60° of the direction to
-    /// the robot's target. A robot queued behind a neighbour is held by the crowd, not by an
-    /// obstacle. Default false.
-    pub queue_guard: bool,
 }
 
 impl Default for StagnationParams {
     fn default() -> Self {
-        StagnationParams {
-            speed: 0.06,
-            cycles: 10.0,
-            free_radius: 0.2,
-            near_points_only: true,
-            queue_guard: false,
-        }
+        StagnationParams { speed: 0.06, cycles: 10.0, free_radius: 0.2, near_points_only: true }
     }
 }
 
@@ -219,7 +207,6 @@ impl Default for DetectorParams {
             command: DetectorCommand::Saturated,
             placement: PointPlacement::RobotCentre,
             jam_guard: None,
-            jam_along_gap: false,
             stagnation: None,
         }
     }

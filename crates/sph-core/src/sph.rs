@@ -251,8 +251,7 @@ impl Default for SphParams {
             detector: DetectorParams {
                 gap: GapMeasure::Velocity,
                 jam_guard: Some(0.075),
-                jam_along_gap: true,
-                stagnation: Some(StagnationParams { queue_guard: true, ..StagnationParams::default() }),
+                stagnation: Some(StagnationParams::default()),
                 ..DetectorParams::default()
             },
             memory: MemoryParams::default(),
@@ -1068,34 +1067,22 @@ impl SphController {
     /// Record this step's detections in robot order (deterministic), after the optional jam
     /// guard.
     #[inline(always)]
-    fn record_detections(&mut self, targets: &Targets<'_>) {
+    fn record_detections(&mut self) {
         let p = self.params;
         for i in 0..self.n {
             if self.hits[i] == 0 {
                 continue;
             }
             if self.hits[i] & HIT_COLLISION == 0 {
-                // Stagnation only: a virtual point where the robot hovers (no jam guard on the
-                // command: the robot is still, it pushes against nothing; the queue guard looks
-                // towards its target instead).
-                if let (Some(g), Some(st)) = (p.detector.jam_guard, p.detector.stagnation)
-                    && st.queue_guard
-                    && self.jammed(self.s.slot_of[i] as usize, targets.get(i) - self.q[i], g)
-                {
-                    continue;
-                }
+                // Stagnation only: a virtual point where the robot hovers (no jam guard: the
+                // robot is still, it pushes against nothing).
                 self.detections += 1;
                 self.memory.insert(self.q[i]);
                 continue;
             }
             let cmd = self.det[i].prev_cmd;
-            let look = if p.detector.jam_along_gap && p.detector.gap == GapMeasure::Velocity {
-                cmd - self.v_obs[i]
-            } else {
-                cmd
-            };
             if let Some(g) = p.detector.jam_guard
-                && self.jammed(self.s.slot_of[i] as usize, look, g)
+                && self.jammed(self.s.slot_of[i] as usize, cmd, g)
             {
                 continue;
             }
@@ -1296,7 +1283,7 @@ impl SphController {
         self.observe(obs);
         let count = self.sort_into_slots(obs);
         self.pass_density(count, level);
-        self.record_detections(&obs.targets);
+        self.record_detections();
         self.refresh_points();
         self.pass_stress(count);
         self.pass_force(count);

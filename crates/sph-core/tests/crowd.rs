@@ -1,8 +1,6 @@
-//! The extensions that make the SPH controller scale with the robot count (see
-//! `docs/extensions.md`, "More robots"): volume-weighted repulsion, the jam guard along the
-//! tracking gap and the stagnation detector's queue guard.
+//! The extension that lets the SPH controller settle any robot count in the goal:
+//! crowd-weighted repulsion (`SphParams::repulsion_density`; docs/extensions.md §4).
 
-use sph_core::detector::{DetectorParams, StagnationParams};
 use sph_core::math::PI;
 use sph_core::prelude::*;
 use sph_core::rng::SplitMix64;
@@ -122,69 +120,6 @@ fn twenty_four_robots_settle_in_the_goal_disc_in_free_space() {
         let paper_rep = SphParams { repulsion_density: None, ..SphParams::default() };
         assert_eq!(cycles_to_settle(paper_rep, 24, seed), None, "seed {seed}: eq. 6 as written settled");
     }
-}
-
-/// Two robots held still, 0.6 m from their common target with robot 1 just ahead of robot 0
-/// on the way, and a collision point ahead of both (so the obstacle term acts): the number of
-/// stagnation points recorded in `cycles` cycles.
-fn queued_points(queue_guard: bool, cycles: usize) -> usize {
-    let st = StagnationParams { queue_guard, ..StagnationParams::default() };
-    let params = SphParams {
-        detector: DetectorParams { threshold: 1.0e9, stagnation: Some(st), ..SphParams::default().detector },
-        ..SphParams::default()
-    };
-    let mut c = SphController::new(params, 2).unwrap();
-    c.add_collision_point(Vector::new(0.36, 0.2)).unwrap();
-    let robots = [
-        RobotObservation::new(Vector::new(0.2, 0.2), 0.0),
-        RobotObservation::new(Vector::new(0.245, 0.2), 0.0),
-    ];
-    let obs = Observation::new(&robots, Targets::Single(Vector::new(0.8, 0.2)));
-    let mut out = [Command::default(); 2];
-    for _ in 0..cycles {
-        c.step(&obs, &mut out).unwrap();
-    }
-    c.collision_points().len() - 1
-}
-
-#[test]
-fn queue_guard_records_no_point_behind_a_neighbour() {
-    // 35 cycles: each still robot is due a point every 10 cycles (after the first, which has
-    // no observed velocity). Without the guard both robots record; with it only the robot in
-    // front, whose way to the target no robot blocks.
-    assert_eq!(queued_points(false, 35), 6);
-    assert_eq!(queued_points(true, 35), 3);
-}
-
-/// Robot 0 slides sideways at 0.3 m/s, pushed by robot 1 just below it (0.04 m), while both
-/// are commanded along +x: the number of points recorded in `cycles` cycles.
-fn pushed_points(jam_along_gap: bool, cycles: usize) -> usize {
-    let params = SphParams {
-        detector: DetectorParams { jam_along_gap, stagnation: None, ..SphParams::default().detector },
-        ..SphParams::default()
-    };
-    let mut c = SphController::new(params, 2).unwrap();
-    let mut out = [Command::default(); 2];
-    let target = Targets::Single(Vector::new(0.9, 0.3));
-    for k in 0..cycles {
-        let lift = Vector::new(0.02, 0.03) * k as Real;
-        let robots = [
-            RobotObservation::new(Vector::new(0.2, 0.24) + lift, 0.0),
-            RobotObservation::new(Vector::new(0.2, 0.20) + lift, 0.0),
-        ];
-        c.step(&Observation::new(&robots, target), &mut out).unwrap();
-    }
-    c.collision_points().len()
-}
-
-#[test]
-fn jam_guard_along_the_gap_ignores_a_robot_pushed_by_its_neighbour() {
-    // Robot 0's gap v_cmd − v' points down, at the robot pushing it: not an obstacle. Robot 1
-    // has nothing below it, so its gap (a push from nothing it can see) is recorded either way.
-    // Looking along the command (+x) the guard sees neither neighbour, and both record.
-    let (along_gap, along_cmd) = (pushed_points(true, 8), pushed_points(false, 8));
-    assert!(along_gap >= 1, "robot 1 must still record: {along_gap}");
-    assert!(along_gap < along_cmd, "along the gap {along_gap} points, along the command {along_cmd}");
 }
 
 #[test]

@@ -355,9 +355,10 @@ fn naive_reference(params: &SphParams, q: &[Vector], v: &[Vector]) -> Vec<(f64, 
                 f[1] += m * (t[1] * g[0] + t[2] * g[1]);
                 let dd = d(i, j);
                 let dist = (dd[0] * dd[0] + dd[1] * dd[1]).sqrt().max(params.r_min_rep as f64);
-                // The volume weight ρ_r ½(m/ρ_i + m/ρ_j) of the extension, 1 without it.
-                let vol =
-                    params.repulsion_density.map_or(1.0, |rr| rr as f64 * 0.5 * (m / rho[i] + m / rho[j]));
+                // The crowd weight min(1, ρ_r ½(m/ρ_i + m/ρ_j))² of the extension, 1 without it.
+                let vol = params
+                    .repulsion_density
+                    .map_or(1.0, |rr| (rr as f64 * 0.5 * (m / rho[i] + m / rho[j])).min(1.0).powi(2));
                 let c = params.k_rep as f64 * vol * w((dd[0] * dd[0] + dd[1] * dd[1]).sqrt()) / (dist * dist);
                 r[0] += c * dd[0];
                 r[1] += c * dd[1];
@@ -369,7 +370,7 @@ fn naive_reference(params: &SphParams, q: &[Vector], v: &[Vector]) -> Vec<(f64, 
 
 #[test]
 fn passes_match_the_equations_computed_naively_in_f64() {
-    // The default (volume-weighted repulsion) and the paper's reading (eq. 6 as written).
+    // The default (crowd-weighted repulsion) and the paper's reading (eq. 6 as written).
     passes_match_naive(SphParams::default());
     passes_match_naive(SphParams::paper());
 }
@@ -619,8 +620,7 @@ fn paper_and_default_differ_exactly_by_the_extensions() {
         detector: DetectorParams {
             gap: GapMeasure::Velocity,
             jam_guard: Some(0.075),
-            jam_along_gap: true,
-            stagnation: Some(StagnationParams { queue_guard: true, ..StagnationParams::default() }),
+            stagnation: Some(StagnationParams::default()),
             ..p.detector
         },
         ..p
