@@ -2,29 +2,11 @@
 //! `scenarios --check`, the same seed writes the same bytes, and bad input is a clear error.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_sph-swarm"))
-}
+mod common;
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sph-fields-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn ok(out: Output) -> String {
-    assert!(out.status.success(), "failed: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap()
-}
-
-fn fails(out: Output) -> String {
-    assert!(!out.status.success(), "expected a failure, got: {}", String::from_utf8_lossy(&out.stdout));
-    let err = String::from_utf8(out.stderr).unwrap();
-    assert!(!err.contains("panicked"), "{err}");
-    err
-}
+use common::{bin, fails, ok, tmp};
 
 fn generate(out: &PathBuf, family: &str, count: &str, seed: &str) -> Output {
     bin()
@@ -42,7 +24,7 @@ fn files(dir: &PathBuf) -> Vec<PathBuf> {
 
 #[test]
 fn generated_fields_pass_the_check_and_repeat_byte_for_byte() {
-    let a = tmp("a");
+    let a = tmp("fields-cli", "a");
     let out = ok(generate(&a, "all", "10", "10000"));
     assert_eq!(out.lines().count(), 10, "{out}");
     let written = files(&a);
@@ -55,12 +37,12 @@ fn generated_fields_pass_the_check_and_repeat_byte_for_byte() {
     let check = ok(bin().args(["scenarios", "--check"]).args(&written).output().unwrap());
     assert_eq!(check.lines().filter(|l| l.starts_with("ok: ")).count(), 10, "{check}");
     // Again into another directory: the same bytes. And a single seed alone: the same file.
-    let b = tmp("b");
+    let b = tmp("fields-cli", "b");
     ok(generate(&b, "all", "10", "10000"));
     for (x, y) in written.iter().zip(files(&b)) {
         assert_eq!(std::fs::read(x).unwrap(), std::fs::read(&y).unwrap(), "{}", x.display());
     }
-    let c = tmp("c");
+    let c = tmp("fields-cli", "c");
     ok(generate(&c, "maze", "1", "10003"));
     assert_eq!(
         std::fs::read(c.join("maze-010003.toml")).unwrap(),
@@ -70,12 +52,12 @@ fn generated_fields_pass_the_check_and_repeat_byte_for_byte() {
 
 #[test]
 fn bad_input_is_a_clear_error() {
-    let d = tmp("bad");
+    let d = tmp("fields-cli", "bad");
     let err = fails(generate(&d, "walz", "3", "0"));
     assert!(err.contains("--family") && err.contains("walz") && err.contains("walls"), "{err}");
     let err = fails(generate(&d, "walls", "0", "0"));
     assert!(err.contains("--count") && err.contains("at least 1"), "{err}");
-    let file = tmp("a-file");
+    let file = tmp("fields-cli", "a-file");
     std::fs::write(&file, "not a directory").unwrap();
     let err = fails(generate(&file, "walls", "2", "0"));
     assert!(err.contains("a-file") && err.contains("is a file"), "{err}");

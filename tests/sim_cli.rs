@@ -3,27 +3,11 @@
 //! interruption, and `bench`.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_sph-swarm"))
-}
+mod common;
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sph-sim-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn ok(out: Output) -> String {
-    assert!(out.status.success(), "failed: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap()
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use common::{bin, json, ok, tmp};
 
 #[test]
 fn scenarios_lists_builtins_and_checks_files() {
@@ -33,7 +17,7 @@ fn scenarios_lists_builtins_and_checks_files() {
         assert!(out.contains(name), "{name} missing from:\n{out}");
     }
     let good = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/barricade.toml");
-    let bad = tmp("bad.toml");
+    let bad = tmp("sim-cli", "bad.toml");
     let text = std::fs::read_to_string(&good)
         .unwrap()
         .replace("size = [0.02, 0.50]", "size = [0.02, 0.50]\nangel_deg = 3.0");
@@ -47,7 +31,7 @@ fn scenarios_lists_builtins_and_checks_files() {
 
 #[test]
 fn run_writes_one_row_and_a_plot() {
-    let (j, p) = (tmp("run.json"), tmp("run.svg"));
+    let (j, p) = (tmp("sim-cli", "run.json"), tmp("sim-cli", "run.svg"));
     let out = ok(bin()
         .args(["run", "--scenario", "entry", "--controller", "bound", "--trials", "3", "--json"])
         .arg(&j)
@@ -81,10 +65,10 @@ fn interrupted_table_resumes_to_the_same_results() {
         "--threads",
         "2",
     ];
-    let a = tmp("full.json");
+    let a = tmp("sim-cli", "full.json");
     ok(bin().args(args).arg("--json").arg(&a).output().unwrap());
 
-    let b = tmp("cut.json");
+    let b = tmp("sim-cli", "cut.json");
     let cp = PathBuf::from(format!("{}.partial.jsonl", b.display()));
     let mut child = bin().args(args).arg("--json").arg(&b).spawn().unwrap();
     let t0 = Instant::now();
@@ -105,7 +89,7 @@ fn interrupted_table_resumes_to_the_same_results() {
 
 #[test]
 fn bench_writes_rows() {
-    let j = tmp("bench.json");
+    let j = tmp("sim-cli", "bench.json");
     ok(bin()
         .args(["bench", "--controller", "sph-obs,bound", "--robots", "10,40", "--json"])
         .arg(&j)

@@ -3,39 +3,18 @@
 //! same results, a resume over changed field files refused, and clear errors for bad input.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_sph-swarm"))
-}
+mod common;
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sph-suite-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn ok(out: Output) -> String {
-    assert!(out.status.success(), "failed: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap()
-}
-
-/// The error text of a run that must fail cleanly (exit status 1, not a panic's 101).
-fn fails(out: Output) -> String {
-    assert_eq!(out.status.code(), Some(1), "expected a clean failure: {out:?}");
-    String::from_utf8(out.stderr).unwrap()
-}
-
-fn json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use common::{bin, fails, json, ok, tmp};
 
 /// Three built-in fields under family-prefixed names: two `disc`, one `pillars`.
 fn fields_dir() -> PathBuf {
-    let dir = tmp("fields");
+    let dir = tmp("suite-cli", "fields");
     std::fs::create_dir_all(&dir).unwrap();
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     for (from, to) in
@@ -105,7 +84,7 @@ fn check_counts(doc: &Value) {
 #[test]
 fn suite_counts_threads_resume_and_errors() {
     let dir = fields_dir();
-    let (a, csv, plot) = (tmp("a.json"), tmp("a.csv"), tmp("a.svg"));
+    let (a, csv, plot) = (tmp("suite-cli", "a.json"), tmp("suite-cli", "a.csv"), tmp("suite-cli", "a.svg"));
     let out = ok(suite(&dir, &a, "2").arg("--csv").arg(&csv).arg("--plot").arg(&plot).output().unwrap());
     assert!(out.contains("disc") && out.contains("pillars") && out.contains("overall"), "{out}");
     let doc = json(&a);
@@ -115,12 +94,12 @@ fn suite_counts_threads_resume_and_errors() {
     assert!(!Path::new(&format!("{}.partial.jsonl", a.display())).exists(), "checkpoint left behind");
 
     // One thread: the same document.
-    let b = tmp("b.json");
+    let b = tmp("suite-cli", "b.json");
     ok(suite(&dir, &b, "1").output().unwrap());
     assert_eq!(json(&b), doc);
 
     // Interrupted once a trial is checkpointed, its results file deleted, then resumed.
-    let c = tmp("c.json");
+    let c = tmp("suite-cli", "c.json");
     let cp = PathBuf::from(format!("{}.partial.jsonl", c.display()));
     let mut child = suite(&dir, &c, "1").spawn().unwrap();
     let t0 = Instant::now();
@@ -139,7 +118,7 @@ fn suite_counts_threads_resume_and_errors() {
 
     // A partial checkpoint made from the finished run's records (jobs are fields in file
     // order; half the trials and a torn last line): resumed, the same document.
-    let e = tmp("e.json");
+    let e = tmp("suite-cli", "e.json");
     let mut text = format!("{}\n", serde_json::json!({"checkpoint": 1, "config": doc["config"]}));
     for (j, row) in doc["rows"].as_array().unwrap().iter().enumerate() {
         let record = &row["records"][j % 2];
@@ -151,7 +130,7 @@ fn suite_counts_threads_resume_and_errors() {
     assert_eq!(json(&e), doc);
 
     // A checkpoint of these fields, then a field edited: the resume is refused, naming it.
-    let d = tmp("d.json");
+    let d = tmp("suite-cli", "d.json");
     let header = serde_json::json!({"checkpoint": 1, "config": doc["config"]});
     std::fs::write(format!("{}.partial.jsonl", d.display()), format!("{header}\n")).unwrap();
     let entry = dir.join("disc-entry.toml");
@@ -164,16 +143,16 @@ fn suite_counts_threads_resume_and_errors() {
 
 #[test]
 fn bad_input_is_a_clear_error() {
-    let empty = tmp("empty");
+    let empty = tmp("suite-cli", "empty");
     std::fs::create_dir_all(&empty).unwrap();
-    let j = tmp("bad.json");
+    let j = tmp("suite-cli", "bad.json");
     let err = fails(suite(&empty, &j, "1").output().unwrap());
     assert!(err.contains("no .toml") && err.contains("empty"), "{err}");
 
-    let err = fails(suite(&tmp("does-not-exist"), &j, "1").output().unwrap());
+    let err = fails(suite(&tmp("suite-cli", "does-not-exist"), &j, "1").output().unwrap());
     assert!(err.contains("does-not-exist"), "{err}");
 
-    let bad = tmp("badfields");
+    let bad = tmp("suite-cli", "badfields");
     std::fs::create_dir_all(&bad).unwrap();
     let good =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/entry.toml")).unwrap();

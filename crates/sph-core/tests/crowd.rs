@@ -6,6 +6,10 @@ use sph_core::prelude::*;
 use sph_core::rng::SplitMix64;
 use sph_core::sph::ForceTerms;
 
+mod common;
+
+use common::integrate;
+
 /// `n` robots on a hexagonal lattice of spacing `s` (m) round the origin, nearest sites first.
 fn hex_cluster(n: usize, s: Real) -> Vec<Vector> {
     let mut sites = Vec::new();
@@ -65,20 +69,6 @@ fn weighted_repulsion_is_antisymmetric() {
     let sum: Vector = t.iter().map(|t| t.repulsion).sum();
     let scale = t.iter().map(|t| t.repulsion.norm()).fold(0.0, Real::max);
     assert!(sum.norm() <= 1e-4 * scale, "Σ f_rep = {sum:?}, largest {scale}");
-}
-
-/// Integrate differential-drive robots exactly from their wheel speeds (no physics).
-fn integrate(robots: &mut [RobotObservation], out: &[Command], dd: &DiffDrive, dt: Real) {
-    let sub = 10;
-    let h = dt / sub as Real;
-    for (r, c) in robots.iter_mut().zip(out) {
-        let (v, w) = dd.unicycle(c.wheels);
-        for _ in 0..sub {
-            let (s, co) = r.heading.sin_cos();
-            r.position += Vector::new(co, s) * (v * h);
-            r.heading += w * h;
-        }
-    }
 }
 
 /// Cycles until all `n` robots, started in [0.03, 0.3] × [0.1, 0.8] m, have their body centres

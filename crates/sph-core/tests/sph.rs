@@ -10,6 +10,10 @@ use sph_core::prelude::*;
 use sph_core::rng::SplitMix64;
 use sph_core::sph::{ForceTerms, NeighborSearch};
 
+mod common;
+
+use common::integrate;
+
 fn obs_at(points: &[Vector], headings: &[Real]) -> Vec<RobotObservation> {
     points.iter().zip(headings).map(|(p, h)| RobotObservation::new(*p, *h)).collect()
 }
@@ -533,20 +537,6 @@ fn reference_accelerations_match_hand_computation() {
 fn rest_density_of_hex_lattice() {
     let rho = sph_core::sph::rest_density_hex(0.06, 2.0, 0.06, 1.0);
     assert!((rho - 320.0).abs() < 10.0, "{rho}");
-}
-
-/// Integrate differential-drive robots exactly from their wheel speeds (no physics).
-fn integrate(robots: &mut [RobotObservation], out: &[Command], dd: &DiffDrive, dt: Real) {
-    let sub = 10;
-    let h = dt / sub as Real;
-    for (r, c) in robots.iter_mut().zip(out) {
-        let (v, w) = dd.unicycle(c.wheels);
-        for _ in 0..sub {
-            let (s, co) = r.heading.sin_cos();
-            r.position += Vector::new(co, s) * (v * h);
-            r.heading += w * h;
-        }
-    }
 }
 
 #[test]
