@@ -1,14 +1,13 @@
 //! The extension that lets the SPH controller settle any robot count in the goal:
 //! crowd-weighted repulsion (`SphParams::repulsion_density`; docs/extensions.md §4).
 
-use sph_core::math::PI;
 use sph_core::prelude::*;
 use sph_core::rng::SplitMix64;
 use sph_core::sph::ForceTerms;
 
 mod common;
 
-use common::integrate;
+use common::{cycles_to_goal, place};
 
 /// `n` robots on a hexagonal lattice of spacing `s` (m) round the origin, nearest sites first.
 fn hex_cluster(n: usize, s: Real) -> Vec<Vector> {
@@ -75,29 +74,9 @@ fn weighted_repulsion_is_antisymmetric() {
 /// within 0.15 m of (0.75, 0.45) and move at most 0.1 m/s (the trial protocol's success test),
 /// in free space with ideal kinematics; `None` within 60 s.
 fn cycles_to_settle(params: SphParams, n: usize, seed: u64) -> Option<usize> {
-    let mut rng = SplitMix64::new(seed);
-    let mut robots: Vec<RobotObservation> = Vec::new();
-    while robots.len() < n {
-        let p = Vector::new(rng.uniform(0.05, 0.28), rng.uniform(0.12, 0.78));
-        if robots.iter().all(|r| (r.position - p).norm() >= 0.05) {
-            robots.push(RobotObservation::new(p, rng.uniform(-PI, PI)));
-        }
-    }
-    let goal = Vector::new(0.75, 0.45);
+    let mut robots = place(&mut SplitMix64::new(seed), n, [0.05, 0.12], [0.28, 0.78]);
     let mut c = SphController::new(params, n).unwrap();
-    let mut out = vec![Command::default(); n];
-    let mut prev: Vec<Vector> = robots.iter().map(|r| r.position).collect();
-    for k in 0..600 {
-        c.step(&Observation::new(&robots, Targets::Single(goal)), &mut out).unwrap();
-        integrate(&mut robots, &out, &params.drive, params.period);
-        let inside = robots.iter().all(|r| (r.position - goal).norm() <= 0.15);
-        let slow = robots.iter().zip(&prev).all(|(r, p)| (r.position - p).norm() / params.period <= 0.1);
-        prev = robots.iter().map(|r| r.position).collect();
-        if inside && slow {
-            return Some(k + 1);
-        }
-    }
-    None
+    cycles_to_goal(&mut c, &mut robots, Vector::new(0.75, 0.45), 600)
 }
 
 #[test]

@@ -12,7 +12,7 @@ use sph_core::sph::{ForceTerms, NeighborSearch};
 
 mod common;
 
-use common::integrate;
+use common::{cycles_to_goal, place};
 
 fn obs_at(points: &[Vector], headings: &[Real]) -> Vec<RobotObservation> {
     points.iter().zip(headings).map(|(p, h)| RobotObservation::new(*p, *h)).collect()
@@ -542,30 +542,9 @@ fn rest_density_of_hex_lattice() {
 #[test]
 fn closed_loop_eight_robots_reach_goal_in_free_space() {
     let params = SphParams::default();
-    let mut rng = SplitMix64::new(21);
-    let mut robots: Vec<RobotObservation> = Vec::new();
-    while robots.len() < 8 {
-        let p = Vector::new(rng.uniform(0.05, 0.25), rng.uniform(0.35, 0.55));
-        if robots.iter().all(|r| (r.position - p).norm() >= 0.05) {
-            robots.push(RobotObservation::new(p, rng.uniform(-PI, PI)));
-        }
-    }
-    let goal = Vector::new(0.75, 0.45);
+    let mut robots = place(&mut SplitMix64::new(21), 8, [0.05, 0.35], [0.25, 0.55]);
     let mut c = SphController::new(params, 8).unwrap();
-    let mut out = vec![Command::default(); 8];
-    let mut prev: Vec<Vector> = robots.iter().map(|r| r.position).collect();
-    let mut reached = None;
-    for k in 0..400 {
-        c.step(&Observation::new(&robots, Targets::Single(goal)), &mut out).unwrap();
-        integrate(&mut robots, &out, &params.drive, params.period);
-        let inside = robots.iter().all(|r| (r.position - goal).norm() <= 0.15);
-        let slow = robots.iter().zip(&prev).all(|(r, p)| (r.position - p).norm() / params.period <= 0.1);
-        prev = robots.iter().map(|r| r.position).collect();
-        if inside && slow {
-            reached = Some(k + 1);
-            break;
-        }
-    }
+    let reached = cycles_to_goal(&mut c, &mut robots, Vector::new(0.75, 0.45), 400);
     let cycles = reached.expect("the swarm did not reach the goal within 40 s");
     // 0.6 m at 0.2 m/s is 3 s; allow the swarm to gather and settle.
     assert!((25..=200).contains(&cycles), "reached after {cycles} cycles");

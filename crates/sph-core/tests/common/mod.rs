@@ -16,3 +16,46 @@ pub fn integrate(robots: &mut [RobotObservation], out: &[Command], dd: &DiffDriv
         }
     }
 }
+
+/// `n` robots placed uniformly in `[lo, hi]` (m) with centres at least 0.05 m apart (the
+/// 45 mm caps do not overlap), headings uniform in [−π, π).
+pub fn place(
+    rng: &mut sph_core::rng::SplitMix64,
+    n: usize,
+    lo: [Real; 2],
+    hi: [Real; 2],
+) -> Vec<RobotObservation> {
+    let mut robots: Vec<RobotObservation> = Vec::new();
+    while robots.len() < n {
+        let p = Vector::new(rng.uniform(lo[0], hi[0]), rng.uniform(lo[1], hi[1]));
+        if robots.iter().all(|r| (r.position - p).norm() >= 0.05) {
+            robots.push(RobotObservation::new(p, rng.uniform(-sph_core::math::PI, sph_core::math::PI)));
+        }
+    }
+    robots
+}
+
+/// Closed loop of `c` on `robots` with ideal kinematics towards `goal` until the trial
+/// protocol's success test passes (every body centre within 0.15 m of the goal, every robot
+/// at most 0.1 m/s): the cycle it passed on, or `None` within `max_cycles`.
+pub fn cycles_to_goal(
+    c: &mut SphController,
+    robots: &mut [RobotObservation],
+    goal: Vector,
+    max_cycles: usize,
+) -> Option<usize> {
+    let params = *c.params();
+    let mut out = vec![Command::default(); robots.len()];
+    let mut prev: Vec<Vector> = robots.iter().map(|r| r.position).collect();
+    for k in 0..max_cycles {
+        c.step(&Observation::new(robots, Targets::Single(goal)), &mut out).unwrap();
+        integrate(robots, &out, &params.drive, params.period);
+        let inside = robots.iter().all(|r| (r.position - goal).norm() <= 0.15);
+        let slow = robots.iter().zip(&prev).all(|(r, p)| (r.position - p).norm() / params.period <= 0.1);
+        prev = robots.iter().map(|r| r.position).collect();
+        if inside && slow {
+            return Some(k + 1);
+        }
+    }
+    None
+}
