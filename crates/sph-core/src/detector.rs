@@ -31,12 +31,6 @@ pub enum GapMeasure {
     /// Extension: norm of the velocity difference, `‖v_cmd − v'‖`. Also sees a slide (the
     /// direction changes even when the speed does not).
     Velocity,
-    /// Extension: the shortfall along the command, `max(0, ‖v_cmd‖ − v'·v̂_cmd)`. Sees a stall
-    /// (the whole command) and a slide along a wall at angle θ to the command (sin²θ of it),
-    /// but not a push from the side or from behind (no shortfall along the command) nor the
-    /// lag of a turn by φ (1 − cos φ of it, against 2 sin(φ/2) for `Velocity`): the robot-robot
-    /// contacts and link lags of a crowd record fewer false points.
-    Along,
 }
 
 /// Which command the detector compares the observed motion with (docs/paper-notes.md §6 item 5).
@@ -348,10 +342,6 @@ pub fn update(p: &DetectorParams, s: &mut DetectorState, q: Vector, dt: Real, v_
     let gap = match p.gap {
         GapMeasure::Speed => (sqrt(s.prev_cmd.norm_squared()) - sqrt(v_obs.norm_squared())).abs(),
         GapMeasure::Velocity => sqrt((s.prev_cmd - v_obs).norm_squared()),
-        GapMeasure::Along => {
-            let n = sqrt(s.prev_cmd.norm_squared());
-            if n > 1e-9 { (n - v_obs.dot(&s.prev_cmd) / n).max(0.0) } else { 0.0 }
-        }
     };
     s.integral += gap / v_max - p.zeta;
     if p.clamp && s.integral < 0.0 {
@@ -416,37 +406,6 @@ mod tests {
             let (v, hit) = update(&p, &mut s, q, 0.1, 0.2);
             assert!(!hit, "false detection at cycle {k}");
             assert!((v.x - (0.2 - err.abs())).abs() < 1e-3);
-        }
-    }
-
-    /// The shortfall along the command sees a stall and a slide, not a push from the side or
-    /// from behind: `Velocity` records a point for the pushes too.
-    #[test]
-    fn along_gap_ignores_pushes_and_sees_stalls_and_slides() {
-        let along = DetectorParams { gap: GapMeasure::Along, ..Default::default() };
-        let vel = DetectorParams { gap: GapMeasure::Velocity, ..Default::default() };
-        let cmd = Vector::new(0.2, 0.0);
-        // Observed motion per cycle (m/s): stalled; sliding along a wall at 45° to the
-        // command; pushed sideways at the commanded speed; pushed from behind.
-        let cases = [
-            (Vector::zeros(), true, true),
-            (Vector::new(0.1, 0.1), true, true),
-            (Vector::new(0.2, 0.12), false, true),
-            (Vector::new(0.32, 0.0), false, true),
-        ];
-        for (v, along_hits, vel_hits) in cases {
-            for (p, expect) in [(along, along_hits), (vel, vel_hits)] {
-                let mut s = DetectorState::default();
-                let mut q = Vector::zeros();
-                update(&p, &mut s, q, 0.1, 0.2);
-                let mut hit = false;
-                for _ in 0..20 {
-                    s.prev_cmd = cmd;
-                    q += v * 0.1;
-                    hit |= update(&p, &mut s, q, 0.1, 0.2).1;
-                }
-                assert_eq!(hit, expect, "{:?} observed {v:?}", p.gap);
-            }
         }
     }
 

@@ -71,7 +71,6 @@ pub mod latency;
 pub mod link_rule;
 pub mod math;
 pub mod metrics;
-pub mod navigation;
 pub mod orca;
 pub mod registry;
 pub mod rng;

@@ -11,7 +11,6 @@ use crate::isa::Isa;
 use crate::kernel::Kernel;
 use crate::kinematics::DiffDrive;
 use crate::math::{Real, Vector};
-use crate::navigation::NavigationField;
 
 use super::params::SphParams;
 use super::scratch::Scratch;
@@ -73,17 +72,6 @@ pub struct SphController {
     /// The memory revision that `point_grid` and the scan arrays `Scratch::point_x`/`point_y`
     /// were built for.
     pub(super) points_rev: Option<u64>,
-    /// The navigation field over the points ([`crate::navigation`]), when enabled.
-    pub(super) nav: NavigationField,
-    /// The point revision the navigation field was built from.
-    pub(super) nav_rev: Option<u64>,
-    /// Cycles since the navigation field was last built.
-    pub(super) nav_age: u32,
-    /// Per robot: the best distance to the goal so far, m, and the cycles since it last fell by
-    /// the navigation's progress.
-    pub(super) nav_best: Vec<(Real, u32)>,
-    /// Per robot: whether it follows the navigation field (stuck, not yet released).
-    pub(super) nav_follow: Vec<bool>,
     /// Effective centre q_i of each robot this step (eq. 15), m.
     pub(super) centres: Vec<Vector>,
     /// ‖q_ref − q_i‖ of every robot this step, m (with the detector on: the stagnation
@@ -132,11 +120,6 @@ impl SphController {
             point_grid: CellGrid::new(),
             point_grid_on: false,
             points_rev: None,
-            nav: NavigationField::new(),
-            nav_rev: None,
-            nav_age: 0,
-            nav_best: Vec::new(),
-            nav_follow: Vec::new(),
             centres: Vec::new(),
             goal_distance: Vec::new(),
             heading_sin_cos: Vec::new(),
@@ -269,13 +252,6 @@ impl Controller for SphController {
         self.memory.clear();
         self.point_grid_on = false;
         self.points_rev = None;
-        self.nav.clear();
-        self.nav_rev = None;
-        self.nav_age = 0;
-        self.nav_best.clear();
-        self.nav_best.resize(n, (Real::INFINITY, 0));
-        self.nav_follow.clear();
-        self.nav_follow.resize(n, false);
         self.detections = 0;
         let s = &mut self.scratch;
         for v in [&mut s.pos_x, &mut s.pos_y, &mut s.density, &mut s.pressure] {

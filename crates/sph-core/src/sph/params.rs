@@ -8,7 +8,6 @@ use crate::error::{CoreError, check};
 use crate::kernel::{CutoffRule, Kernel};
 use crate::kinematics::DiffDrive;
 use crate::math::Real;
-use crate::navigation::NavigationParams;
 
 use super::options::{NeighborSearch, SphOptions};
 
@@ -87,11 +86,6 @@ pub struct SphParams {
     /// and in its Table I ablation). `None` (the paper): every point has full weight. Typical
     /// 0.02–0.1; default 0.05 (about a cap diameter).
     pub goal_horizon: Option<Real>,
-    /// Extension (not in the paper): the navigation field over the collision points
-    /// ([`crate::navigation`]). A robot whose straight way to a single goal crosses a revealed
-    /// obstacle is pulled along the cheapest path round it instead (`docs/extensions.md` §6).
-    /// `None` (the paper): the straight pull of eq. 7. Only for [`crate::controller::Targets::Single`].
-    pub navigation: Option<NavigationParams>,
     /// Regulariser of the 1/r of eq. 6, m: r ← max(r, r_min). Default 0.001 (docs/paper-notes.md §6
     /// item 7).
     pub r_min_rep: Real,
@@ -131,7 +125,6 @@ impl Default for SphParams {
             h_obs: None,
             max_obs_accel: None,
             goal_horizon: Some(0.05),
-            navigation: None,
             r_min_rep: 0.001,
             r_min_obs: 0.005,
             robot_radius: crate::kinematics::TOIO_CAP_RADIUS,
@@ -158,7 +151,6 @@ impl SphParams {
             h_obs: None,
             max_obs_accel: None,
             goal_horizon: None,
-            navigation: None,
             detector: DetectorParams::default(),
             memory: MemoryParams::default(),
             options: SphOptions::default(),
@@ -196,9 +188,6 @@ impl SphParams {
         }
         if let Some(d) = self.goal_horizon {
             check("goal_horizon", d, d > 0.0, "> 0 m")?;
-        }
-        if let Some(nav) = &self.navigation {
-            nav.validate()?;
         }
         if let Some(r) = self.repulsion_density {
             check("repulsion_density", r, r > 0.0, "> 0 m^-2")?;

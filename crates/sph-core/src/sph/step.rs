@@ -42,7 +42,6 @@ impl SphController {
         self.pass_density(count, level);
         self.record_detections();
         self.refresh_points();
-        self.refresh_navigation(obs);
         self.pass_stress(count);
         self.pass_force(count);
         let point_side = self.point_side();
@@ -197,7 +196,7 @@ impl SphController {
                 sph: Vector::new(self.scratch.sph_rep_force[a][0], self.scratch.sph_rep_force[a][1]),
                 repulsion: Vector::new(self.scratch.sph_rep_force[a][2], self.scratch.sph_rep_force[a][3])
                     * p.k_rep,
-                position: self.goal_offset(i, q, obs.targets.get(i)) * p.k_p - damped * p.k_d,
+                position: (obs.targets.get(i) - q) * p.k_p - damped * p.k_d,
                 obstacle: if point_side {
                     self.obstacle_gain(self.scratch.obstacle_x[a], self.scratch.obstacle_y[a])
                 } else if p.detector.enabled {
@@ -206,12 +205,6 @@ impl SphController {
                     Vector::zeros()
                 },
             };
-            let mut terms = terms;
-            if let Some(np) = &p.navigation
-                && self.nav_follow[i]
-            {
-                terms.obstacle *= np.follower_obstacle_gain;
-            }
             let mut v = self.velocity[i] + terms.total() * dt;
             if p.options.saturate {
                 v = clamp_norm(v, p.v_max);
@@ -234,60 +227,6 @@ impl SphController {
                 DetectorCommand::Achieved => cmd.velocity,
             };
             *out_i = cmd;
-        }
-    }
-
-    /// Track each robot's progress to the goal, decide who follows the navigation field, and
-    /// rebuild the field when someone does, the points changed and the last build is at least
-    /// `rebuild_cycles` old (single goal only).
-    #[inline(always)]
-    pub(super) fn refresh_navigation(&mut self, obs: &Observation<'_>) {
-        let Some(np) = self.params.navigation else { return };
-        let Targets::Single(goal) = obs.targets else { return };
-        let patience = np.patience.map(|t| (t / self.params.period) as u32);
-        let mut any = false;
-        for i in 0..self.n {
-            let d = sqrt((goal - self.centres[i]).norm_squared());
-            let (best, since) = &mut self.nav_best[i];
-            if d < *best - np.progress || !best.is_finite() {
-                *best = d;
-                *since = 0;
-            } else {
-                *since = since.saturating_add(1);
-            }
-            let follow = &mut self.nav_follow[i];
-            match patience {
-                None => *follow = true,
-                Some(p) => {
-                    if d <= np.release {
-                        *follow = false;
-                    } else if *since >= p {
-                        *follow = true;
-                    }
-                }
-            }
-            any |= *follow && obs.is_active(i);
-        }
-        self.nav_age = self.nav_age.saturating_add(1);
-        let rev = self.memory.revision();
-        if any && self.nav_rev != Some(rev) && (self.nav_rev.is_none() || self.nav_age >= np.rebuild_cycles) {
-            self.nav.build(&np, goal, self.memory.points(), &self.centres);
-            self.nav_rev = Some(rev);
-            self.nav_age = 0;
-        }
-    }
-
-    /// The offset `q_ref − q` of eq. 7, or, for a robot that follows the navigation field and
-    /// whose segment to the target crosses a revealed obstacle, `T(q)` along the descent of
-    /// the field.
-    #[inline(always)]
-    pub(super) fn goal_offset(&self, i: usize, q: Vector, target: Vector) -> Vector {
-        if self.params.navigation.is_none() || !self.nav_follow[i] || self.nav.segment_clear(q, target) {
-            return target - q;
-        }
-        match self.nav.descent(q) {
-            Some((t, dir)) => dir * t,
-            None => target - q,
         }
     }
 
