@@ -13,8 +13,9 @@
 //!   background, restoring subscriptions and setup (the cube forgets its configuration on
 //!   disconnect).
 //!
-//! Running needs the system D-Bus, `bluetoothd` and an adapter; building on Linux needs
-//! `libdbus-1-dev` and `pkg-config` (or the `vendored-dbus` feature).
+//! Running needs the system D-Bus, `bluetoothd` and an adapter; building needs only a C
+//! compiler: on Linux libdbus is compiled from the sources `libdbus-sys` bundles (no
+//! `libdbus-1-dev`, no `pkg-config`).
 
 use alloc::format;
 use alloc::string::{String, ToString};

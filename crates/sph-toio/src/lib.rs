@@ -30,8 +30,8 @@
 //! - `serde`: `Serialize`/`Deserialize` for commands, notifications, mats (without std too,
 //!   but with `alloc`: serde buffers the internally tagged JSON forms).
 //! - `json`: `std` + `serde` + serde_json helpers for the CLI.
-//! - `ble`: the Bluetooth link. Linux builds need `libdbus-1-dev` and `pkg-config`.
-//! - `vendored-dbus`: `ble`, with libdbus compiled from source instead (no system package).
+//! - `ble`: the Bluetooth link. On Linux it compiles libdbus from source (no system package).
+//! - `vendored-dbus`: the same as `ble` (kept so that older build commands still work).
 //! - `bridge`: `std` + sph-core + tokio's runtime: the control loop.
 //! - `ctrl-c`: `bridge` + tokio's signal handling: `bridge::watch_ctrl_c`.
 //!
