@@ -73,7 +73,8 @@ pub struct TableArgs {
     /// Write the summary rows as CSV here.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Write one Fig. 4 plot per cell into this directory (`<field>_<controller>.svg`).
+    /// Write one Fig. 4 plot per cell into this directory (`<field>_<controller>.svg`), and
+    /// its replay page (`<field>_<controller>.html`, docs/replay.md).
     #[arg(long)]
     pub plots: Option<PathBuf>,
     /// Continue an interrupted run from its checkpoint (`<json or csv>.partial.jsonl`).
@@ -114,6 +115,12 @@ pub struct RunArgs {
     /// Continue an interrupted run from `<json>.partial.jsonl`.
     #[arg(long)]
     pub resume: bool,
+    /// Write the replay page of one trial (self-contained HTML, docs/replay.md) here.
+    #[arg(long)]
+    pub replay: Option<PathBuf>,
+    /// The trial `--replay` shows: index K in this run (seed = --seed + K).
+    #[arg(long, default_value_t = 0, requires = "replay")]
+    pub replay_trial: usize,
     /// Robot model and physics overrides.
     #[command(flatten)]
     pub model: ModelArgs,
@@ -277,7 +284,7 @@ impl Plan {
 
     /// Re-run the plotted trial of each row with its trajectory (deterministic: same seed,
     /// same result) and draw it.
-    fn plot_row(&self, row: &TableRow, path: &Path) -> Result<()> {
+    fn plot_row(&self, row: &TableRow, path: &Path, replay_path: Option<&Path>) -> Result<()> {
         let Some((_, scenario, spec)) =
             self.specs.iter().find(|(n, _, c)| *n == row.scenario && c.kind.name() == row.controller)
         else {
@@ -303,7 +310,11 @@ impl Plan {
                 _ => "no success".to_owned(),
             }
         );
-        plot::write_trajectories(path, scenario, &rec, &title)
+        plot::write_trajectories(path, scenario, &rec, &title)?;
+        if let Some(html) = replay_path {
+            plot::write_replay(html, &row.scenario, scenario, spec, self.profile, pick.seed)?;
+        }
+        Ok(())
     }
 }
 
@@ -443,7 +454,8 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
     if let Some(dir) = &args.plots {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         for r in &rows {
-            plan.plot_row(r, &dir.join(format!("{}_{}.svg", r.scenario, r.controller)))?;
+            let html = dir.join(format!("{}_{}.html", r.scenario, r.controller));
+            plan.plot_row(r, &dir.join(format!("{}_{}.svg", r.scenario, r.controller)), Some(&html))?;
         }
     }
     Ok(())
@@ -474,6 +486,9 @@ fn finish(
 
 /// `run`: one scenario and one controller.
 pub fn run_run(args: &RunArgs) -> Result<()> {
+    if args.replay.is_some() && args.replay_trial >= args.trials {
+        bail!("--replay-trial {} is not a trial of this run (0..{})", args.replay_trial, args.trials);
+    }
     let kind: ControllerKind = args.controller.parse()?;
     let (label, mut s) = load_scenario(&args.scenario)?;
     apply_overrides(&mut s, &args.model)?;
@@ -497,7 +512,10 @@ pub fn run_run(args: &RunArgs) -> Result<()> {
     }
     finish(&config, &rows, args.json.as_deref(), None, args.json.as_deref())?;
     if let (Some(path), Some(row)) = (&args.plot, rows.first()) {
-        plan.plot_row(row, path)?;
+        plan.plot_row(row, path, None)?;
+    }
+    if let (Some(path), Some((label, s, spec))) = (&args.replay, plan.specs.first()) {
+        plot::write_replay(path, label, s, spec, profile, args.seed + args.replay_trial as u64)?;
     }
     Ok(())
 }

@@ -147,8 +147,10 @@ impl PyController {
     /// a zero command and take no part.
     ///
     /// Returns (velocities, wheel_speeds): (N, 2) effective-centre velocities, m/s, and
-    /// (N, 2) [left, right] wheel speeds, m/s.
-    #[pyo3(signature = (positions, headings, *, contacts = None, active = None))]
+    /// (N, 2) [left, right] wheel speeds, m/s. requested=True returns, instead of the
+    /// velocities the wheels achieve, the velocities the controller asked for before the
+    /// drive's saturation (the action of sph_swarm.envs, which converts them the same way).
+    #[pyo3(signature = (positions, headings, *, contacts = None, active = None, requested = false))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -156,6 +158,7 @@ impl PyController {
         headings: &Bound<'py, PyAny>,
         contacts: Option<&Bound<'py, PyAny>>,
         active: Option<&Bound<'py, PyAny>>,
+        requested: bool,
     ) -> PyResult<StepResult<'py>> {
         let n = self.robots.len();
         conv::read_poses(positions, headings, n, &mut self.robots)?;
@@ -196,7 +199,11 @@ impl PyController {
             Ok(Err(e)) => return Err(errors::core_err(e)),
             Err(panic) => return Err(errors::internal("Controller.step", panic)),
         }
-        let v = conv::pairs_to_py(py, self.out.iter().map(|c| [c.velocity.x, c.velocity.y]))?;
+        let v = if requested {
+            conv::pairs_to_py(py, self.out.iter().map(|c| [c.requested.x, c.requested.y]))?
+        } else {
+            conv::pairs_to_py(py, self.out.iter().map(|c| [c.velocity.x, c.velocity.y]))?
+        };
         let w = conv::pairs_to_py(py, self.out.iter().map(|c| [c.wheels.left, c.wheels.right]))?;
         Ok((v, w))
     }

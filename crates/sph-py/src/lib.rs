@@ -63,6 +63,7 @@ fn _sph_swarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<orca::PyOrca>()?;
     m.add_class::<sim::PyScenario>()?;
     m.add_class::<sim::PySimulation>()?;
+    m.add_class::<sim::PyCommandedSimulation>()?;
     m.add_class::<sim::PyTrial>()?;
     m.add_class::<sim::PyTrials>()?;
     m.add_function(wrap_pyfunction!(sim::load_scenario, m)?)?;

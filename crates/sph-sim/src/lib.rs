@@ -16,6 +16,7 @@
 //!   ratios, failures by cause.
 //! - [`controllers`]: building registry controllers with scenario overrides.
 //! - [`plot`]: Fig. 4 (trajectories) and Fig. 6 (scaling) as SVG or PNG.
+//! - [`replay`]: the replay page, one self-contained HTML file that plays a trial back.
 //! - [`plot_suite`]: the suite's reachability by family with Wilson intervals.
 //! - [`bench`](mod@bench): the Fig. 6 controller-step timing.
 //! - [`paper`]: the paper's Table I/II numbers.
@@ -53,6 +54,7 @@ pub mod paper;
 pub mod plot;
 pub mod plot_suite;
 pub mod profile;
+pub mod replay;
 pub mod robot;
 pub mod scenario;
 pub mod suite;

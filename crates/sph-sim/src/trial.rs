@@ -189,6 +189,13 @@ impl<C: Controller> MaybeCompensated<C> {
         }
     }
 
+    fn inner_mut(&mut self) -> &mut C {
+        match self {
+            MaybeCompensated::Plain(c) => c,
+            MaybeCompensated::Compensated(c) => c.inner_mut(),
+        }
+    }
+
     fn collision_points(&self) -> &[Vector] {
         self.inner().collision_points()
     }
@@ -584,6 +591,13 @@ impl<C: Controller> Trial<C> {
     /// The controller as given to [`Trial::new`] (without the latency compensator).
     pub fn controller(&self) -> &C {
         self.controller.inner()
+    }
+
+    /// The controller, mutable: for a controller driven from outside the trial (its next
+    /// commands set between steps). Resetting or rebuilding it mid-trial is the caller's
+    /// business.
+    pub fn controller_mut(&mut self) -> &mut C {
+        self.controller.inner_mut()
     }
 
     /// The record so far (the final one once finished).

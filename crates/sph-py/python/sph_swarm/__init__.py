@@ -8,7 +8,8 @@ simulator and the project's Rapier2d simulator, as a thin layer over the Rust cr
   default_params. One call of .step(positions, headings) is one control cycle.
 - ORCA: Orca, with RVO2's simulator API.
 - Simulator: load_scenario (scenario_names() lists the built-ins), Simulation (one trial, a
-  control cycle at a time), run_trials (a batch with the command line's protocol and results).
+  control cycle at a time), CommandedSimulation (one trial driven by velocities from Python:
+  the step API of the reinforcement-learning environments in sph_swarm.envs), run_trials (a batch with the command line's protocol and results).
 - Plots: sph_swarm.plot.trajectories (the paper's Fig. 4; needs matplotlib).
 
 Arrays are numpy float64 (float32 and nested lists accepted on input): positions and
@@ -20,6 +21,7 @@ ScenarioError names the scenario file and key.
 from sph_swarm._sph_swarm import (
     ROBOT_RADIUS,
     Bound,
+    CommandedSimulation,
     Controller,
     InputError,
     Orca,
@@ -47,6 +49,7 @@ from sph_swarm import plot  # noqa: E402  (matplotlib itself is imported only wh
 __all__ = [
     "ROBOT_RADIUS",
     "Bound",
+    "CommandedSimulation",
     "Controller",
     "InputError",
     "Orca",

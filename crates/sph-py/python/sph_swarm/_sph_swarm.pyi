@@ -11,6 +11,7 @@ from typing_extensions import TypeAlias, disjoint_base
 __all__ = [
     "ROBOT_RADIUS",
     "Bound",
+    "CommandedSimulation",
     "Controller",
     "InputError",
     "Orca",
@@ -73,6 +74,7 @@ class Controller:
         *,
         contacts: Optional[_ArrayLike] = None,
         active: Optional[Union[npt.NDArray[np.bool_], Sequence[bool]]] = None,
+        requested: bool = False,
     ) -> tuple[_FloatArray, _FloatArray]:
         """One control cycle: (velocities (N, 2), wheel_speeds (N, 2) [left, right]), m/s."""
     def reset(self) -> None:
@@ -297,6 +299,8 @@ class Trial:
         """The scenario."""
     def to_dict(self) -> dict[str, Any]:
         """The record as in the results file."""
+    def to_html(self, path: Union[str, os.PathLike[str]]) -> None:
+        """Write the replay page (Simulation records only)."""
 
 @final
 class Trials:
@@ -357,6 +361,54 @@ def run_trials(
     threads: Optional[int] = None,
 ) -> Trials:
     """Run trials with the command line's protocol."""
+
+@final
+class CommandedSimulation:
+    """One trial driven by velocities given each control cycle."""
+
+    def __new__(cls, scenario: _ScenarioLike, *, seed: int = 0, profile: str = "ideal") -> CommandedSimulation: ...
+    def step(self, velocities: _ArrayLike) -> bool:
+        """One cycle with these (N, 2) effective-centre velocities, m/s; returns done."""
+    def observe(self, radius: float, neighbours: int) -> npt.NDArray[np.float32]:
+        """Per-robot observations, (N, 11 + 5 K) float32."""
+    @property
+    def observed_positions(self) -> _FloatArray:
+        """Measured body centres, (N, 2), m."""
+    @property
+    def observed_headings(self) -> _FloatArray:
+        """Measured headings, (N,), rad."""
+    @property
+    def positions(self) -> _FloatArray:
+        """True body centres, (N, 2), m."""
+    @property
+    def in_contact(self) -> npt.NDArray[np.bool_]:
+        """Robots that touched an obstacle or wall in the last cycle, (N,)."""
+    @property
+    def robot_count(self) -> int:
+        """Number of robots."""
+    @property
+    def goal(self) -> tuple[float, float]:
+        """The goal point, m."""
+    @property
+    def goal_radius(self) -> float:
+        """The goal radius, m."""
+    @property
+    def time_limit(self) -> float:
+        """The time limit, s."""
+    @property
+    def period(self) -> float:
+        """The control period, s."""
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+    @property
+    def outcome(self) -> str:
+        """One of running, success, time_limit, invalid."""
+    @property
+    def invalid_reason(self) -> Optional[str]:
+        """Why the trial is invalid, or None."""
+    def record(self) -> Trial:
+        """The record so far."""
 
 @final
 class Simulation:

@@ -16,11 +16,13 @@ use sph_sim::{ControllerSpec, ProfileName, RobotProfile, Scenario, SimError};
 use crate::controller::{PyController, parse_kind};
 use crate::{conv, errors};
 
+mod commanded;
 mod scenario;
 mod simulation;
 mod trial;
 mod trials;
 
+pub use commanded::PyCommandedSimulation;
 pub use scenario::{PyScenario, load_scenario, scenario_names};
 pub use simulation::PySimulation;
 pub use trial::PyTrial;

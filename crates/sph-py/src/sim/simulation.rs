@@ -5,8 +5,10 @@ use std::sync::Mutex;
 use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
 use sph_core::controller::Controller;
+use sph_sim::replay::{DEFAULT_FRAME_BUDGET, Recorder};
 use sph_sim::{ControllerFactory, Trial, TrialOptions};
 
+use super::trial::ReplayData;
 use super::{
     PyScenario, PyTrial, controller_arg, load_scenario, profile_arg, scenario_arg, sim_err, trajectory_array,
 };
@@ -28,6 +30,9 @@ pub struct PySimulation {
     state: Mutex<SimState>,
     pub(super) scenario: Py<PyScenario>,
     controller_name: &'static str,
+    profile_name: String,
+    /// The replay page's recording (observes only: no number of the trial depends on it).
+    recorder: Recorder,
 }
 
 impl PySimulation {
@@ -63,28 +68,63 @@ impl PySimulation {
             .detach(|| errors::guard(|| SimState::new(&s, ctrl, &opts)))
             .map_err(|p| errors::internal("Simulation", p))?
             .map_err(sim_err)?;
-        Ok(PySimulation { state: Mutex::new(state), scenario: scenario_obj, controller_name })
+        let mut recorder = Recorder::new(state.robot_count(), state.period() as f64, DEFAULT_FRAME_BUDGET);
+        recorder.observe(&state);
+        Ok(PySimulation {
+            state: Mutex::new(state),
+            scenario: scenario_obj,
+            controller_name,
+            profile_name: profile.name.to_string(),
+            recorder,
+        })
     }
 
     /// Advance one control cycle (controller, motors, physics). Returns `done`; does nothing
     /// once the trial has ended.
     fn step(&mut self, py: Python<'_>) -> PyResult<bool> {
         let st = self.state.get_mut().unwrap_or_else(|e| e.into_inner());
-        let outcome =
-            py.detach(|| errors::guard(|| st.step())).map_err(|p| errors::internal("Simulation.step", p))?;
+        let rec = &mut self.recorder;
+        let outcome = py
+            .detach(|| {
+                errors::guard(|| {
+                    let o = st.step();
+                    rec.observe(st);
+                    o
+                })
+            })
+            .map_err(|p| errors::internal("Simulation.step", p))?;
         Ok(outcome.is_finished())
     }
 
     /// Run to the end of the trial (success, time limit or invalid) and return its record.
     fn run(&mut self, py: Python<'_>) -> PyResult<PyTrial> {
         let st = self.state.get_mut().unwrap_or_else(|e| e.into_inner());
-        py.detach(|| errors::guard(|| st.run_to_end())).map_err(|p| errors::internal("Simulation.run", p))?;
+        let rec = &mut self.recorder;
+        py.detach(|| {
+            errors::guard(|| {
+                while !st.step().is_finished() {
+                    rec.observe(st);
+                }
+                rec.observe(st);
+            })
+        })
+        .map_err(|p| errors::internal("Simulation.run", p))?;
         self.record(py)
     }
 
-    /// The record so far (final once done), with the trajectory.
+    /// The record so far (final once done), with the trajectory and the recording its
+    /// `to_html` writes a replay page from.
     fn record(&self, py: Python<'_>) -> PyResult<PyTrial> {
-        Ok(PyTrial { record: self.state().record(), scenario: self.scenario.clone_ref(py) })
+        let replay = ReplayData {
+            recording: self.recorder.clone().finish(),
+            controller: self.controller_name,
+            profile: self.profile_name.clone(),
+        };
+        Ok(PyTrial {
+            record: self.state().record(),
+            scenario: self.scenario.clone_ref(py),
+            replay: Some(std::sync::Arc::new(replay)),
+        })
     }
 
     /// True body centres now, (N, 2), m.

@@ -1,8 +1,13 @@
 //! The `Trial` class: the record of one trial.
 
+use std::path::PathBuf;
+use std::sync::Arc;
+
 use numpy::{PyArray1, PyArray2, PyArray3};
+use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use sph_sim::TrialRecord;
+use sph_sim::replay::{PageInfo, Recording, page};
 
 use super::{PyScenario, pairs, to_py_json, trajectory_array};
 
@@ -11,6 +16,15 @@ use super::{PyScenario, pairs, to_py_json, trajectory_array};
 pub struct PyTrial {
     pub(super) record: TrialRecord,
     pub(super) scenario: Py<PyScenario>,
+    /// What the replay page needs, for records of a `Simulation` (None for run_trials').
+    pub(super) replay: Option<Arc<ReplayData>>,
+}
+
+/// A `Simulation`'s recording and the labels of its replay page.
+pub struct ReplayData {
+    pub(super) recording: Recording,
+    pub(super) controller: &'static str,
+    pub(super) profile: String,
 }
 
 #[pymethods]
@@ -152,6 +166,29 @@ impl PyTrial {
     #[getter]
     fn scenario(&self, py: Python<'_>) -> Py<PyScenario> {
         self.scenario.clone_ref(py)
+    }
+
+    /// Write the trial's replay page (one self-contained HTML file, docs/replay.md) to `path`.
+    ///
+    /// Only records from `Simulation.record()` / `Simulation.run()` carry the recording; for a
+    /// record of run_trials, replay it with `Simulation(scenario, controller, seed=trial.seed)`.
+    fn to_html(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let Some(data) = &self.replay else {
+            return Err(PyValueError::new_err(format!(
+                "Trial.to_html: the record of seed {} has no recording (only Simulation.record() and \
+                 Simulation.run() records have one); run Simulation(scenario, controller, seed={}) \
+                 to the end and call to_html on its record",
+                self.record.seed, self.record.seed
+            )));
+        };
+        let scenario = self.scenario.get();
+        let label = scenario.label.clone();
+        let title = format!("{label} / {} / {} / seed {}", data.controller, data.profile, self.record.seed);
+        let info =
+            PageInfo { title: &title, scenario: &label, controller: data.controller, profile: &data.profile };
+        let html = py.detach(|| page(&scenario.scenario, &self.record, &data.recording, &info));
+        sph_sim::write_atomic(&path, html.as_bytes())
+            .map_err(|e| PyOSError::new_err(format!("Trial.to_html: writing {}: {e}", path.display())))
     }
 
     /// The record as a dict, exactly as the command line's results file has it.

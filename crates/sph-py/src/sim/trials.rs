@@ -93,7 +93,12 @@ impl PyTrials {
         self.row
             .records
             .iter()
-            .map(|r| Py::new(py, PyTrial { record: r.clone(), scenario: self.scenario.clone_ref(py) }))
+            .map(|r| {
+                Py::new(
+                    py,
+                    PyTrial { record: r.clone(), scenario: self.scenario.clone_ref(py), replay: None },
+                )
+            })
             .collect()
     }
 
@@ -113,7 +118,11 @@ impl PyTrials {
         if !(0..n).contains(&i) {
             return Err(pyo3::exceptions::PyIndexError::new_err("trial index out of range"));
         }
-        Ok(PyTrial { record: self.row.records[i as usize].clone(), scenario: self.scenario.clone_ref(py) })
+        Ok(PyTrial {
+            record: self.row.records[i as usize].clone(),
+            scenario: self.scenario.clone_ref(py),
+            replay: None,
+        })
     }
 
     fn __repr__(&self) -> String {
