@@ -109,6 +109,12 @@ def test_bad_actions_and_arguments_are_named() -> None:
     env.reset(seed=0)
     with pytest.raises(ValueError, match="velocities"):
         env.step(np.full((8, 2), np.nan, dtype=np.float32))
+    with pytest.raises(ValueError, match="velocities"):
+        env.step(np.zeros((3, 2), dtype=np.float32))
+    par = envs.SwarmNavParallelEnv("entry")
+    par.reset(seed=0)
+    with pytest.raises(ValueError, match="robot_2"):
+        par.step({"robot_2": np.zeros(3)})
     with pytest.raises(ValueError, match="radius"):
         envs.SwarmNavEnv("entry", radius=-1.0)
     with pytest.raises(sph_swarm.ScenarioError):

@@ -18,14 +18,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seconds: f64 = args.get(2).map_or(Ok(1000.0), |s| s.parse())?;
     let out = args.get(3).map_or("replay_heavy.html", String::as_str);
     let side = (robots as f64).sqrt().ceil() as usize;
-    let w = (side as f64 * 0.05 * 2.5).max(1.0);
+    let w = (side as f64 * 0.08 * 2.5).max(1.0);
     let field = Scenario::from_toml_str(
         &format!(
             "name = \"heavy\"\ntime_limit = {seconds}\n[field]\nwidth = {w}\nheight = {w}\n\
              [start]\nmin = [0.02, 0.02]\nmax = [{s}, {s}]\n[goal]\npoint = [{g}, {g}]\nradius = {r}\n\
              speed_threshold = 0.1\n[robots]\ncount = {robots}\n\
              [[obstacles]]\ntype = \"circle\"\ncentre = [{c}, {c}]\nradius = {cr}\n",
-            s = side as f64 * 0.05 + 0.04,
+            s = side as f64 * 0.08 + 0.04,
             g = w * 0.8,
             r = w * 0.15,
             c = w * 0.55,
@@ -37,7 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rec = Recorder::new(robots, 0.1, DEFAULT_FRAME_BUDGET);
     let goal = Vector::new(field.goal.point[0], field.goal.point[1]);
     let start: Vec<Vector> = (0..robots)
-        .map(|i| Vector::new(0.04 + 0.05 * (i % side) as Real, 0.04 + 0.05 * (i / side) as Real))
+        .map(|i| Vector::new(0.04 + 0.08 * (i % side) as Real, 0.04 + 0.08 * (i / side) as Real))
         .collect();
     let centre = Vector::new(w as Real * 0.55, w as Real * 0.55);
     let mut points: Vec<Vector> = Vec::new();

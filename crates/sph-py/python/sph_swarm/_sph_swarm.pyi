@@ -381,6 +381,9 @@ class CommandedSimulation:
     def positions(self) -> _FloatArray:
         """True body centres, (N, 2), m."""
     @property
+    def goal_distances(self) -> _FloatArray:
+        """True body centre to goal point distances, (N,), m."""
+    @property
     def in_contact(self) -> npt.NDArray[np.bool_]:
         """Robots that touched an obstacle or wall in the last cycle, (N,)."""
     @property

@@ -207,6 +207,14 @@ impl PyCommandedSimulation {
         conv::vectors_to_py(py, self.state.lock().unwrap_or_else(|e| e.into_inner()).trial.positions())
     }
 
+    /// Distance from each robot's true body centre to the goal point, (N,), m (the reward's
+    /// progress term).
+    #[getter]
+    fn goal_distances<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        PyArray1::from_vec(py, st.trial.positions().iter().map(|p| (self.goal - p).norm() as f64).collect())
+    }
+
     /// Which robots touched an obstacle or wall during the last cycle (ground truth), (N,).
     #[getter]
     fn in_contact<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {

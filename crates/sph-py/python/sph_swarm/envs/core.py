@@ -76,7 +76,7 @@ class SwarmCore:
 
     def _distances(self) -> np.ndarray:
         assert self.sim is not None
-        return np.linalg.norm(self.sim.positions - np.asarray(self.sim.goal), axis=1)
+        return self.sim.goal_distances
 
     def observe(self) -> np.ndarray:
         assert self.sim is not None
@@ -86,14 +86,16 @@ class SwarmCore:
         """One cycle: (observation, per-robot rewards, terminated, truncated, info)."""
         if self.sim is None:
             raise RuntimeError("step() before reset()")
-        v = np.asarray(velocities, dtype=np.float64).reshape(self.n, 2)
-        self.sim.step(v)
-        d = self._distances()
-        touched = self.sim.in_contact
+        # Shape and finiteness are checked by the simulator (errors name `velocities`).
+        sim = self.sim
+        done = sim.step(velocities)
+        d = sim.goal_distances
+        touched = sim.in_contact
         r = self.reward.progress_scale * (self._dist - d) - self.reward.contact_penalty * touched
         self._dist = d
-        outcome = self.sim.outcome
-        info = {"time": self.sim.time, "outcome": outcome, "contacts": int(touched.sum())}
+        outcome = sim.outcome if done else "running"
+        info = {"time": sim.time, "outcome": outcome, "contacts": int(np.count_nonzero(touched))}
         if outcome == "invalid":
-            info["invalid_reason"] = self.sim.invalid_reason
-        return self.observe(), r, outcome in ("success", "invalid"), outcome == "time_limit", info
+            info["invalid_reason"] = sim.invalid_reason
+        obs = sim.observe(self.radius, self.neighbours)
+        return obs, r, outcome in ("success", "invalid"), outcome == "time_limit", info

@@ -72,7 +72,10 @@ class SwarmNavParallelEnv(ParallelEnv):
         v = np.zeros((self.core.n, 2))
         for i, a in enumerate(self.possible_agents):
             if a in actions:
-                v[i] = np.asarray(actions[a], dtype=np.float64).reshape(2)
+                act = np.asarray(actions[a], dtype=np.float64)
+                if act.shape not in ((2,), (1, 2)):
+                    raise ValueError(f"action of {a}: expected a (2,) velocity in m/s, got shape {act.shape}")
+                v[i] = act.reshape(2)
         obs, r, terminated, truncated, info = self.core.step(v)
         agents = self.agents
         out = (
