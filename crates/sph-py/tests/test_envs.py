@@ -88,7 +88,7 @@ def test_observation_is_what_robots_have_and_reward_follows_its_rule() -> None:
     d1 = np.linalg.norm(sim.positions - goal, axis=1)
     spec = env.core.reward
     expected = spec.progress_scale * (d0 - d1).sum() - spec.contact_penalty * info["contacts"]
-    assert r == pytest.approx(expected, rel=1e-6)
+    assert r == pytest.approx(expected, abs=1e-4)  # distances in f32 in the simulator
     assert r > 0 and not terminated and not truncated
 
 

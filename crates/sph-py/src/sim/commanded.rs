@@ -183,7 +183,7 @@ impl PyCommandedSimulation {
             }
         }
         let arr = PyArray1::from_vec(py, out);
-        Ok(arr.reshape([n, width])?)
+        arr.reshape([n, width])
     }
 
     /// Measured body centres (what the robots report), (N, 2), m.

@@ -105,15 +105,15 @@ impl Recorder {
             return;
         }
         let pose: Vec<[f32; 3]> = poses.collect();
-        if cycle % self.rec.stride == 0 {
+        if cycle.is_multiple_of(self.rec.stride) {
             self.rec.cycles.push(cycle);
             self.rec.frames.push(pose.clone());
             if self.rec.frames.len() * self.rec.robots.max(1) > self.budget {
                 self.rec.stride *= 2;
                 let stride = self.rec.stride;
-                let mut keep = self.rec.cycles.iter().map(|c| c % stride == 0);
+                let mut keep = self.rec.cycles.iter().map(|c| c.is_multiple_of(stride));
                 self.rec.frames.retain(|_| keep.next().unwrap_or(false));
-                self.rec.cycles.retain(|c| c % stride == 0);
+                self.rec.cycles.retain(|c| c.is_multiple_of(stride));
             }
         }
         self.last = Some((cycle, pose));
@@ -204,7 +204,7 @@ struct PageData<'a> {
     goal: [Real; 2],
     goal_radius: Real,
     robot_radius: Real,
-    obstacles: Vec<Vec<[f32; 2]>>,
+    obstacles: Vec<Vec<[Real; 2]>>,
     period_s: f64,
     stride: u64,
     cycles: &'a [u64],
@@ -275,7 +275,7 @@ pub fn page(scenario: &Scenario, record: &TrialRecord, recording: &Recording, in
             .obstacles
             .iter()
             .flat_map(|o| o.outlines(48))
-            .map(|poly| poly.iter().map(|p| [p[0] as f32, p[1] as f32]).collect())
+            .map(|poly| poly.iter().map(|p| [p[0], p[1]]).collect())
             .collect(),
         period_s: recording.period_s,
         stride: recording.stride,
