@@ -33,18 +33,18 @@ pub struct ModelArgs {
     #[arg(long)]
     pub profile: Option<String>,
     /// Override the robot–obstacle friction coefficient of every scenario.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub friction: Option<f32>,
     /// Override the profile's command latency, s. The compensator's nominal latency follows
     /// it (a deployment configures the latency of its link) unless `--nominal-latency` is given.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub latency: Option<f32>,
     /// The latency the controllers' latency compensator is configured with, s (default: the
     /// profile's nominal latency, toio 0.15, or `--latency`). A value different from the
     /// true latency studies a mis-configured deployment. Under compensation the SPH
     /// detector's ζ and I_thr follow this horizon by the link rule (0.15 s: ζ 0.4, I_thr 3),
     /// unless the scenario sets them.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub nominal_latency: Option<f32>,
     /// Drive the controllers from the measured poses: no latency compensation (the scenario's
     /// `robots.compensate` is ignored), and the SPH detector keeps its own ζ and I_thr.
@@ -174,6 +174,15 @@ pub(crate) fn profile_for(model: &ModelArgs, name: ProfileName) -> RobotProfile 
 }
 
 pub(crate) fn apply_overrides(s: &mut Scenario, model: &ModelArgs) -> Result<()> {
+    // Each flag is checked under its own name before it reaches the profile or the scenario.
+    for (flag, v) in [("--latency", model.latency), ("--nominal-latency", model.nominal_latency)] {
+        if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+            bail!("{flag}: expected a latency ≥ 0 s, got {v}");
+        }
+    }
+    if let Some(f) = model.friction.filter(|f| !(f.is_finite() && *f >= 0.0)) {
+        bail!("--friction: expected a friction coefficient ≥ 0, got {f}");
+    }
     if model.no_compensation {
         s.robots.compensate = None;
     }
@@ -187,6 +196,92 @@ pub(crate) fn apply_overrides(s: &mut Scenario, model: &ModelArgs) -> Result<()>
         s.physics.substeps = n;
     }
     s.validate("command line").map_err(anyhow::Error::from)
+}
+
+/// Check an output path before the run, not after it: not a directory, its folder exists, and
+/// (when `extensions` is not empty) it ends in one of them.
+pub(crate) fn check_output(flag: &str, path: Option<&Path>, extensions: &[&str]) -> Result<()> {
+    let Some(path) = path else { return Ok(()) };
+    if path.is_dir() {
+        bail!("{flag} {}: is a directory, expected a file name", path.display());
+    }
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        bail!("{flag} {}: the folder {} does not exist", path.display(), dir.display());
+    }
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if !extensions.is_empty() && !extensions.iter().any(|e| e.eq_ignore_ascii_case(ext)) {
+        bail!(
+            "{flag} {}: expected a file ending in {}, got `{}`",
+            path.display(),
+            extensions.iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(" or "),
+            if ext.is_empty() { "no extension".to_owned() } else { format!(".{ext}") }
+        );
+    }
+    Ok(())
+}
+
+/// Check the trial count and seed range of a batch before it starts.
+fn check_trials(trials: usize, seed: u64, jobs: usize) -> Result<()> {
+    if trials == 0 {
+        bail!("--trials: expected at least 1 trial, got 0");
+    }
+    if jobs.saturating_mul(trials) > sph_sim::limits::MAX_TRIALS {
+        bail!(
+            "--trials {trials}: {jobs} jobs × {trials} trials exceeds the limit of {} trials per run (sph_sim::limits::MAX_TRIALS; every record stays in memory until the results are written): split the run by --seed",
+            sph_sim::limits::MAX_TRIALS
+        );
+    }
+    if seed.checked_add(trials as u64 - 1).is_none() {
+        bail!(
+            "--seed {seed}: trial k uses seed + k, which overflows 64 bits for {trials} trials; expected a seed ≤ {}",
+            u64::MAX - (trials as u64 - 1)
+        );
+    }
+    Ok(())
+}
+
+/// Say what a resume found in the checkpoint before the run starts.
+fn report_resume(cp: &Checkpoint, config: &serde_json::Value, total: usize) -> Result<()> {
+    let found = sph_sim::inspect_checkpoint(&cp.path, config)?;
+    let at = cp.path.display();
+    if !found.exists {
+        eprintln!("resuming: no checkpoint at {at}, starting from the first trial");
+    } else if !found.has_header {
+        eprintln!(
+            "resuming: the checkpoint {at} is empty (nothing was finished), starting from the first trial"
+        );
+    } else {
+        eprintln!("resuming: {} of {total} trials kept from {at}", found.trials_kept);
+    }
+    if found.lines_dropped > 0 {
+        eprintln!(
+            "resuming: dropped {} unreadable line(s) of {at} (a write cut short); those trials run again",
+            found.lines_dropped
+        );
+    }
+    Ok(())
+}
+
+/// Trials finished by the running batch, for the Ctrl-C message.
+static FINISHED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// On Ctrl-C, say how many trials the checkpoint keeps and how to resume, then exit 130 (the
+/// checkpoint is flushed after every trial; a line cut short is dropped on resume).
+fn on_interrupt(checkpoint: Option<PathBuf>, total: usize) {
+    let _ = ctrlc::set_handler(move || {
+        let n = FINISHED.load(std::sync::atomic::Ordering::SeqCst);
+        match &checkpoint {
+            Some(p) => eprintln!(
+                "\ninterrupted: {n} of {total} trials kept in {}; run the same command with --resume to continue",
+                p.display()
+            ),
+            None => eprintln!(
+                "\ninterrupted: {n} of {total} trials finished, none kept (no --json or --csv file, so no checkpoint)"
+            ),
+        }
+        std::process::exit(130);
+    });
 }
 
 fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
@@ -268,9 +363,22 @@ impl Plan {
             profile: self.profile,
             record_trajectory: false,
         };
-        let bar = progress(jobs.len() * self.trials, command);
+        check_trials(self.trials, self.seed, jobs.len())?;
+        let total = jobs.len() * self.trials;
+        if let Some(cp) = cp.as_ref().filter(|c| c.resume) {
+            report_resume(cp, config, total)?;
+        }
+        FINISHED.store(0, std::sync::atomic::Ordering::SeqCst);
+        on_interrupt(cp.as_ref().map(|c| c.path.clone()), total);
+        let bar = progress(total, command);
+        // A long trial advances the bar only when it ends: tick so the elapsed time shows.
+        bar.enable_steady_tick(std::time::Duration::from_secs(1));
         let t0 = Instant::now();
-        let rows = pool(threads)?.install(|| run_batch(&jobs, &opts, config, cp.as_ref(), &|| bar.inc(1)))?;
+        let tick = || {
+            FINISHED.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            bar.inc(1);
+        };
+        let rows = pool(threads)?.install(|| run_batch(&jobs, &opts, config, cp.as_ref(), &tick))?;
         bar.finish_and_clear();
         Ok((rows, t0.elapsed().as_secs_f64()))
     }
@@ -407,6 +515,11 @@ fn load_scenario(name: &str) -> Result<(String, Scenario)> {
 
 /// `table`: run the paper's Table I and print it beside the paper's numbers.
 pub fn run_table(args: &TableArgs) -> Result<()> {
+    check_output("--json", args.json.as_deref(), &[])?;
+    check_output("--csv", args.csv.as_deref(), &[])?;
+    if let Some(dir) = args.plots.as_deref().filter(|d| d.exists() && !d.is_dir()) {
+        bail!("--plots {}: expected a directory, got a file", dir.display());
+    }
     let profile_name =
         args.model.profile.as_deref().map(parse_profile).transpose()?.unwrap_or(ProfileName::Ideal);
     let profile = profile_for(&args.model, profile_name);
@@ -435,7 +548,7 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
         "Table I: {} trials per cell, seeds {}..{}, profile {} (ours; wall time {secs:.1} s)",
         args.trials,
         args.seed,
-        args.seed + args.trials.saturating_sub(1) as u64,
+        args.seed.saturating_add(args.trials.saturating_sub(1) as u64),
         profile.name
     );
     print!("{}", format_table(&rows, &fields, &controllers, &heading));
@@ -474,6 +587,8 @@ fn finish(
 
 /// `run`: one scenario and one controller.
 pub fn run_run(args: &RunArgs) -> Result<()> {
+    check_output("--json", args.json.as_deref(), &[])?;
+    check_output("--plot", args.plot.as_deref(), &["svg", "png"])?;
     let kind: ControllerKind = args.controller.parse()?;
     let (label, mut s) = load_scenario(&args.scenario)?;
     apply_overrides(&mut s, &args.model)?;
@@ -537,6 +652,14 @@ pub fn run_scenarios(args: &ScenariosArgs) -> Result<()> {
 
 /// `bench`: the Fig. 6 step-time study.
 pub fn run_bench(args: &BenchArgs) -> Result<()> {
+    check_output("--json", args.json.as_deref(), &[])?;
+    check_output("--plot", args.plot.as_deref(), &["svg", "png"])?;
+    if let Some(&n) = args.robots.iter().find(|&&n| n > sph_sim::limits::MAX_ROBOTS) {
+        bail!(
+            "--robots {n}: expected at most {} robots (the memory limit sph_sim::limits::MAX_ROBOTS, docs/reliability.md)",
+            sph_sim::limits::MAX_ROBOTS
+        );
+    }
     let kinds = parse_controllers(&args.controller)?;
     let pool = pool(Some(args.threads))?;
     let mut rows = Vec::new();

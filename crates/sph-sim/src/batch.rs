@@ -7,7 +7,9 @@
 //!
 //! Checkpoints are JSON lines: a header `{"checkpoint": 1, "config": …}` and one
 //! `{"job": j, "trial": k, "record": …}` per finished trial, appended and flushed as each
-//! trial ends. Resuming checks the header's config against the new run's (a different
+//! trial ends. The file is never truncated: a start or a resume writes the header and the
+//! kept lines to a new file renamed over it, so a kill at any instant leaves a whole
+//! checkpoint (at worst with a torn last line). Resuming checks the header's config against the new run's (a different
 //! config is an error, never silently mixed), keeps every complete line (a torn last line
 //! from an interruption is dropped) and runs only the missing trials. JSON round-trips every
 //! float exactly, so a resumed run gives the same rows as an uninterrupted one.
@@ -148,17 +150,34 @@ struct Header {
     config: serde_json::Value,
 }
 
-fn read_checkpoint(
-    path: &Path,
-    config: &serde_json::Value,
-) -> Result<HashMap<(usize, usize), TrialRecord>, SimError> {
+/// What a checkpoint held when a run resumed from it ([`inspect_checkpoint`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CheckpointSummary {
+    /// Whether the file existed.
+    pub exists: bool,
+    /// Whether it had a header (an empty file has none: nothing was finished).
+    pub has_header: bool,
+    /// Complete trial lines kept (duplicates counted once).
+    pub trials_kept: usize,
+    /// Lines that did not parse and are dropped (a torn last line from an interruption).
+    pub lines_dropped: usize,
+}
+
+struct Loaded {
+    done: HashMap<(usize, usize), TrialRecord>,
+    summary: CheckpointSummary,
+}
+
+fn read_checkpoint(path: &Path, config: &serde_json::Value) -> Result<Loaded, SimError> {
+    let mut summary = CheckpointSummary { exists: true, ..CheckpointSummary::default() };
     let file = File::open(path).map_err(|e| SimError::io(path, e))?;
     let mut lines = BufReader::new(file).lines();
     let bad = |m: String| SimError::Checkpoint { path: path.to_owned(), message: m };
-    let Some(first) = lines.next() else { return Ok(HashMap::new()) };
+    let Some(first) = lines.next() else { return Ok(Loaded { done: HashMap::new(), summary }) };
     let first = first.map_err(|e| SimError::io(path, e))?;
     let header: Header =
         serde_json::from_str(&first).map_err(|e| bad(format!("not a checkpoint header: {e}")))?;
+    summary.has_header = true;
     if header.checkpoint != 1 {
         return Err(bad(format!("checkpoint version {} is not supported (expected 1)", header.checkpoint)));
     }
@@ -169,12 +188,50 @@ fn read_checkpoint(
     }
     let mut done = HashMap::new();
     for line in lines {
-        let Ok(line) = line else { break };
+        let Ok(line) = line else {
+            summary.lines_dropped += 1;
+            break;
+        };
         // A torn last line (interrupted write) does not parse: drop it and rerun that trial.
-        let Ok(l) = serde_json::from_str::<Line>(&line) else { continue };
-        done.insert((l.job, l.trial), l.record);
+        match serde_json::from_str::<Line>(&line) {
+            Ok(l) => {
+                done.insert((l.job, l.trial), l.record);
+            }
+            Err(_) => summary.lines_dropped += 1,
+        }
     }
-    Ok(done)
+    summary.trials_kept = done.len();
+    Ok(Loaded { done, summary })
+}
+
+/// What a resume from the checkpoint at `path` under `config` would keep, without changing
+/// the file (e.g. to tell the user before the run starts: "resuming: 17 of 50 trials kept").
+///
+/// # Errors
+/// I/O errors; a first line that is not a checkpoint header; a header of another
+/// configuration.
+pub fn inspect_checkpoint(path: &Path, config: &serde_json::Value) -> Result<CheckpointSummary, SimError> {
+    if !path.exists() {
+        return Ok(CheckpointSummary::default());
+    }
+    Ok(read_checkpoint(path, config)?.summary)
+}
+
+/// The header and the kept lines of a checkpoint, as its file's bytes.
+fn checkpoint_bytes(
+    config: &serde_json::Value,
+    done: &HashMap<(usize, usize), TrialRecord>,
+) -> Result<Vec<u8>, SimError> {
+    let mut out = serde_json::to_vec(&Header { checkpoint: 1, config: config.clone() })?;
+    out.push(b'\n');
+    let mut keys: Vec<_> = done.keys().copied().collect();
+    keys.sort_unstable();
+    for (job, trial) in keys {
+        let l = Line { job, trial, record: done[&(job, trial)].clone() };
+        out.extend(serde_json::to_vec(&l)?);
+        out.push(b'\n');
+    }
+    Ok(out)
 }
 
 /// The configuration in the header of the checkpoint at `path`: `None` when the file does not
@@ -212,30 +269,38 @@ pub fn run_batch(
     checkpoint: Option<&Checkpoint>,
     on_trial: &(dyn Fn() + Sync),
 ) -> Result<Vec<TableRow>, SimError> {
+    let total = jobs.len().checked_mul(opts.trials).filter(|&t| t <= crate::limits::MAX_TRIALS);
+    let Some(total) = total else {
+        return Err(SimError::Limit(format!(
+            "{} jobs × {} trials exceeds the limit of {} trials per batch (every trial's record is kept \
+             in memory; see docs/reliability.md): run fewer trials, or split the run by --seed",
+            jobs.len(),
+            opts.trials,
+            crate::limits::MAX_TRIALS
+        )));
+    };
+    if opts.base_seed.checked_add(opts.trials.saturating_sub(1) as u64).is_none() {
+        return Err(SimError::Limit(format!(
+            "base seed {} + {} trials overflows the 64-bit seed range: expected a base seed ≤ {}",
+            opts.base_seed,
+            opts.trials,
+            u64::MAX - opts.trials.saturating_sub(1) as u64
+        )));
+    }
     let mut done = HashMap::new();
     let mut writer = None;
     if let Some(cp) = checkpoint {
         if cp.resume && cp.path.exists() {
-            done = read_checkpoint(&cp.path, config)?;
-            // Rewrite cleanly (header + complete lines) so a torn line cannot linger.
-            let mut f = File::create(&cp.path).map_err(|e| SimError::io(&cp.path, e))?;
-            let header = Header { checkpoint: 1, config: config.clone() };
-            writeln!(f, "{}", serde_json::to_string(&header)?).map_err(|e| SimError::io(&cp.path, e))?;
-            let mut keys: Vec<_> = done.keys().copied().collect();
-            keys.sort_unstable();
-            for (job, trial) in keys {
-                let l = Line { job, trial, record: done[&(job, trial)].clone() };
-                writeln!(f, "{}", serde_json::to_string(&l)?).map_err(|e| SimError::io(&cp.path, e))?;
-            }
-            f.flush().map_err(|e| SimError::io(&cp.path, e))?;
-        } else {
-            let mut f = File::create(&cp.path).map_err(|e| SimError::io(&cp.path, e))?;
-            let header = Header { checkpoint: 1, config: config.clone() };
-            writeln!(f, "{}", serde_json::to_string(&header)?).map_err(|e| SimError::io(&cp.path, e))?;
+            done = read_checkpoint(&cp.path, config)?.done;
         }
+        // The file that holds results is never truncated: the header and the kept lines
+        // (none when starting afresh) go to a new file renamed over it, so a kill at any
+        // instant leaves either the old checkpoint or the new one, whole.
+        write_atomic(&cp.path, &checkpoint_bytes(config, &done)?)?;
         let f = OpenOptions::new().append(true).open(&cp.path).map_err(|e| SimError::io(&cp.path, e))?;
         writer = Some(Mutex::new(f));
     }
+    debug_assert!(done.len() <= total);
     for _ in 0..done.len() {
         on_trial();
     }
@@ -285,14 +350,22 @@ pub fn run_batch(
     Ok(rows)
 }
 
-/// Write `bytes` to `path` atomically: to a temporary file in the same directory, flushed to
-/// disk, then renamed over `path`.
+/// Write `bytes` to `path` atomically: to a temporary file `.NAME.tmp.PID` in the same
+/// directory, flushed to disk, then renamed over `path`. Temporary files of the same name
+/// left by a process that no longer runs (killed during its write) are removed first.
 ///
 /// # Errors
-/// Any I/O error, naming the file.
+/// `path` is a directory, or any I/O error, naming the file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
+    if path.is_dir() {
+        return Err(SimError::io(
+            path,
+            std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory, expected a file name"),
+        ));
+    }
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    remove_stale_temporaries(dir, &name);
     let tmp = dir.join(format!(".{name}.tmp.{}", std::process::id()));
     let result = (|| {
         let mut f = File::create(&tmp)?;
@@ -304,6 +377,25 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
         let _ = std::fs::remove_file(&tmp);
         SimError::io(path, e)
     })
+}
+
+/// Remove `dir/.NAME.tmp.PID` files whose process is gone (Linux: no `/proc/PID`; elsewhere
+/// nothing is removed, as liveness cannot be told). Best effort: errors are ignored.
+fn remove_stale_temporaries(dir: &Path, name: &str) {
+    let proc_ = Path::new("/proc/self");
+    if !proc_.exists() {
+        return;
+    }
+    let prefix = format!(".{name}.tmp.");
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let file = e.file_name();
+        let Some(pid) = file.to_str().and_then(|f| f.strip_prefix(&prefix)) else { continue };
+        let Ok(pid) = pid.parse::<u32>() else { continue };
+        if pid != std::process::id() && !Path::new("/proc").join(pid.to_string()).exists() {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }
 
 /// A batch's results document (the `--json` file of `sph-swarm table` and `run`):

@@ -83,6 +83,10 @@ pub enum SimError {
     /// range, an output path that is not a directory) or found no valid field.
     #[error("fields: {0}")]
     FieldGen(String),
+    /// A size above one of the limits of [`crate::limits`] (robots, obstacles, trials, time
+    /// limit, seed range): refused before anything is allocated.
+    #[error("limit: {0}")]
+    Limit(String),
 }
 
 impl SimError {

@@ -49,6 +49,7 @@ pub mod controllers;
 pub mod convert;
 pub mod error;
 pub mod fieldgen;
+pub mod limits;
 pub mod paper;
 pub mod plot;
 pub mod plot_suite;
@@ -62,7 +63,8 @@ pub mod trial;
 pub mod world;
 
 pub use batch::{
-    BatchJob, BatchOptions, BatchResults, Checkpoint, TableRow, checkpoint_config, run_batch, write_atomic,
+    BatchJob, BatchOptions, BatchResults, Checkpoint, CheckpointSummary, TableRow, checkpoint_config,
+    inspect_checkpoint, run_batch, write_atomic,
 };
 pub use controllers::{ControllerFactory, ControllerSpec, DetectorTolerance};
 pub use error::SimError;

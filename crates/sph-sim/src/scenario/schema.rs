@@ -12,6 +12,58 @@ use crate::profile::ProfileName;
 
 pub use crate::robot::ROBOT_RADIUS;
 
+/// Exact-length arrays: serde's `[T; 2]` reads the first two elements of a longer array and
+/// drops the rest, which would accept `point = [0.75, 0.45, 99.0]`; these refuse it.
+mod exact {
+    use core::fmt;
+
+    use serde::de::{Deserializer, Error, IgnoredAny, SeqAccess, Visitor};
+    use sph_core::math::Real;
+
+    /// One `[x, y]` pair.
+    struct PairVisitor;
+
+    impl<'de> Visitor<'de> for PairVisitor {
+        type Value = [Real; 2];
+
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            f.write_str("an array of exactly 2 numbers [x, y]")
+        }
+
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<[Real; 2], A::Error> {
+            let x: Real = seq.next_element()?.ok_or_else(|| Error::invalid_length(0, &self))?;
+            let y: Real = seq.next_element()?.ok_or_else(|| Error::invalid_length(1, &self))?;
+            let mut n = 2;
+            while seq.next_element::<IgnoredAny>()?.is_some() {
+                n += 1;
+            }
+            if n > 2 {
+                return Err(Error::invalid_length(n, &self));
+            }
+            Ok([x, y])
+        }
+    }
+
+    /// An `[x, y]` pair of exactly two numbers.
+    pub fn pair<'de, D: Deserializer<'de>>(d: D) -> Result<[Real; 2], D::Error> {
+        d.deserialize_seq(PairVisitor)
+    }
+
+    struct Pair(#[allow(dead_code)] [Real; 2]);
+
+    impl<'de> serde::Deserialize<'de> for Pair {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Pair, D::Error> {
+            pair(d).map(Pair)
+        }
+    }
+
+    /// A list of `[x, y]` pairs, each of exactly two numbers.
+    pub fn pairs<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[Real; 2]>, D::Error> {
+        let v: Vec<Pair> = serde::Deserialize::deserialize(d)?;
+        Ok(v.into_iter().map(|p| p.0).collect())
+    }
+}
+
 /// The `[generated]` table: where a generated field came from and what the generator knows
 /// about it ([`crate::fieldgen`], docs/fields.md). Absent in hand-written files; nothing in
 /// the simulator reads it.
@@ -58,8 +110,10 @@ fn default_wall() -> Real {
 #[serde(deny_unknown_fields)]
 pub struct StartArea {
     /// Lower-left corner.
+    #[serde(deserialize_with = "exact::pair")]
     pub min: [Real; 2],
     /// Upper-right corner.
+    #[serde(deserialize_with = "exact::pair")]
     pub max: [Real; 2],
 }
 
@@ -68,6 +122,7 @@ pub struct StartArea {
 #[serde(deny_unknown_fields)]
 pub struct Goal {
     /// The goal point `q_ref`, m.
+    #[serde(deserialize_with = "exact::pair")]
     pub point: [Real; 2],
     /// Success radius around `point` for every robot's body centre, m (paper: 0.15).
     #[serde(default = "default_goal_radius")]
@@ -171,6 +226,7 @@ pub enum Obstacle {
     /// A disc.
     Circle {
         /// Centre, m.
+        #[serde(deserialize_with = "exact::pair")]
         centre: [Real; 2],
         /// Radius, m.
         radius: Real,
@@ -178,8 +234,10 @@ pub enum Obstacle {
     /// A rectangle, optionally rotated about its centre.
     Box {
         /// Centre, m.
+        #[serde(deserialize_with = "exact::pair")]
         centre: [Real; 2],
         /// Full width and height before rotation, m.
+        #[serde(deserialize_with = "exact::pair")]
         size: [Real; 2],
         /// Counter-clockwise rotation, degrees.
         #[serde(default)]
@@ -188,12 +246,14 @@ pub enum Obstacle {
     /// A convex polygon (either winding).
     Polygon {
         /// The vertices, m, in order around the polygon.
+        #[serde(deserialize_with = "exact::pairs")]
         points: Vec<[Real; 2]>,
     },
     /// A polyline with thickness: each segment becomes a rectangle `thickness` wide, extended
     /// by `thickness / 2` past both ends so consecutive segments join without a gap.
     Chain {
         /// The polyline's vertices, m.
+        #[serde(deserialize_with = "exact::pairs")]
         points: Vec<[Real; 2]>,
         /// Wall thickness, m.
         thickness: Real,
@@ -304,13 +364,24 @@ pub(super) fn convex_ccw(points: &[[Real; 2]]) -> Result<Vec<rapier2d::math::Vec
     if area2 < 0.0 {
         pts.reverse();
     }
+    // Turning one way at every vertex is not enough: a star (pentagram) does too, winding
+    // twice. A simple convex polygon's exterior angles sum to exactly one turn, 2π rad.
+    let mut turning = 0.0;
     for k in 0..n {
         let a = pts[k];
         let b = pts[(k + 1) % n];
         let c = pts[(k + 2) % n];
-        if (b - a).perp_dot(c - b) < -1e-9 {
+        let (u, v) = (b - a, c - b);
+        if u.perp_dot(v) < -1e-9 {
             return Err("a convex polygon (the points turn both ways)".to_owned());
         }
+        turning += u.perp_dot(v).atan2(u.dot(v));
+    }
+    if turning > 3.0 * sph_core::math::PI {
+        return Err(format!(
+            "a simple convex polygon (the points wind {:.0} times around it, crossing their own edges)",
+            turning / (2.0 * sph_core::math::PI)
+        ));
     }
     Ok(pts)
 }
@@ -325,5 +396,13 @@ mod tests {
         assert!(convex_ccw(&[[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]]).is_ok());
         assert!(convex_ccw(&[[0.0, 0.0], [1.0, 0.0], [0.2, 0.2], [0.0, 1.0]]).is_err());
         assert!(convex_ccw(&[[0.0, 0.0], [1.0, 0.0]]).is_err());
+        // A pentagram turns one way at every vertex but crosses itself.
+        let star: Vec<[Real; 2]> = (0..5)
+            .map(|k| {
+                let t = (k * 2) as Real * 2.0 * sph_core::math::PI / 5.0;
+                [t.cos(), t.sin()]
+            })
+            .collect();
+        assert!(convex_ccw(&star).unwrap_err().contains("simple convex"));
     }
 }

@@ -11,6 +11,7 @@ use super::{Obstacle, ROBOT_RADIUS, Scenario};
 use crate::convert::vec_from_array;
 use crate::error::SimError;
 use crate::fieldgen::search::Grid;
+use crate::limits::{MAX_OBSTACLES, MAX_POINTS_PER_OBSTACLE, MAX_ROBOTS, MAX_TIME_LIMIT_S};
 
 /// Density of the densest packing of equal discs in the plane (hexagonal, π/(2√3) ≈ 0.9069):
 /// at most `0.9069 · A / (π r²)` body centres at spacing `2r` fit a region of area `A` (up to
@@ -77,6 +78,33 @@ impl Scenario {
         pos("field.height", f.height, "m")?;
         pos("field.wall_thickness", f.wall_thickness, "m")?;
         pos("time_limit", self.time_limit, "s")?;
+        if self.time_limit > MAX_TIME_LIMIT_S {
+            return err(
+                "time_limit",
+                format!(
+                    "expected at most {MAX_TIME_LIMIT_S} s (one day of simulated time, sph_sim::limits::MAX_TIME_LIMIT_S), got {}",
+                    self.time_limit
+                ),
+            );
+        }
+        if self.robots.count > MAX_ROBOTS {
+            return err(
+                "robots.count",
+                format!(
+                    "expected at most {MAX_ROBOTS} robots (the memory limit sph_sim::limits::MAX_ROBOTS, docs/reliability.md), got {}",
+                    self.robots.count
+                ),
+            );
+        }
+        if self.obstacles.len() > MAX_OBSTACLES {
+            return err(
+                "obstacles",
+                format!(
+                    "expected at most {MAX_OBSTACLES} obstacles (the memory limit sph_sim::limits::MAX_OBSTACLES, docs/reliability.md), got {}",
+                    self.obstacles.len()
+                ),
+            );
+        }
         let inside = |p: [Real; 2]| p[0] >= 0.0 && p[0] <= f.width && p[1] >= 0.0 && p[1] <= f.height;
         for (key, p) in
             [("start.min", self.start.min), ("start.max", self.start.max), ("goal.point", self.goal.point)]
@@ -107,6 +135,17 @@ impl Scenario {
             return err("robots.count", "expected at least 1 robot, got 0".to_owned());
         }
         pos("robots.min_spacing", r.min_spacing, "m")?;
+        // Closer centres would place overlapping caps: the trial would start in contact.
+        if r.min_spacing < 2.0 * ROBOT_RADIUS {
+            return err(
+                "robots.min_spacing",
+                format!(
+                    "expected at least the robot diameter {} m (closer centres overlap), got {}",
+                    2.0 * ROBOT_RADIUS,
+                    r.min_spacing
+                ),
+            );
+        }
         nonneg("robots.edge_margin", r.edge_margin, "m")?;
         if let Some(l) = r.nominal_latency {
             nonneg("robots.nominal_latency", l, "s")?;
@@ -149,7 +188,8 @@ impl Scenario {
             );
         }
         let s = r.min_spacing;
-        let hex_capacity = ((uw / s).floor() as usize + 1) * ((uh / (s * 0.866_025_4)).floor() as usize + 1);
+        let hex_capacity =
+            ((uw / s).floor() as usize + 1).saturating_mul((uh / (s * 0.866_025_4)).floor() as usize + 1);
         let rsa_capacity = (0.4 * (uw + s) * (uh + s) / (sph_core::math::PI * 0.25 * s * s)).floor() as usize;
         let capacity = hex_capacity.min(rsa_capacity.max(1));
         if r.count > capacity {
@@ -192,6 +232,17 @@ impl Scenario {
                             format!("expected a finite angle in degrees, got {angle_deg}"),
                         );
                     }
+                }
+                Obstacle::Polygon { points } | Obstacle::Chain { points, .. }
+                    if points.len() > MAX_POINTS_PER_OBSTACLE =>
+                {
+                    return err(
+                        &key("points"),
+                        format!(
+                            "expected at most {MAX_POINTS_PER_OBSTACLE} points (sph_sim::limits::MAX_POINTS_PER_OBSTACLE), got {}",
+                            points.len()
+                        ),
+                    );
                 }
                 Obstacle::Polygon { points } => {
                     for (i, p) in points.iter().enumerate() {
