@@ -101,6 +101,10 @@ pub fn run(args: ToioArgs) -> Result<()> {
         }
         ToioCmd::Decode { characteristic, hex, compact } => {
             println!("{}", decode_output(&characteristic, &hex.join(" "), compact)?);
+            // Decoded as sent (the official SDKs do too), but said: the value is off the spec.
+            if let Some(r) = out_of_range(&characteristic, &hex.join(" ")) {
+                eprintln!("warning: {r}");
+            }
             Ok(())
         }
         ToioCmd::Run(a) => run::run(&a),
@@ -147,6 +151,14 @@ fn encode_output(text: &str, verbose: bool) -> Result<String> {
         enc.characteristic,
         enc.characteristic.uuid_str()
     ))
+}
+
+/// The first decoded field outside the spec's documented range, if the input decodes as a
+/// notification.
+fn out_of_range(characteristic: &str, hex: &str) -> Option<sph_toio::protocol::OutOfRange> {
+    let ch = json::parse_characteristic(characteristic).ok()?;
+    let bytes = json::parse_hex(hex).ok()?;
+    sph_toio::Notification::decode(ch, &bytes).ok()?.out_of_range()
 }
 
 fn decode_output(characteristic: &str, hex: &str, compact: bool) -> Result<String> {

@@ -101,6 +101,11 @@ impl PyController {
         self.robots.len()
     }
 
+    /// The goal(s) it was built with.
+    pub fn goal(&self) -> &Goal {
+        &self.goal
+    }
+
     /// Its registry kind.
     pub fn kind(&self) -> ControllerKind {
         self.kind
@@ -271,7 +276,13 @@ impl PyController {
 
 fn count(n_robots: &Bound<'_, PyAny>) -> PyResult<usize> {
     let n = conv::non_negative(n_robots, "n_robots")?;
-    usize::try_from(n).map_err(|_| errors::parameter(Some("n_robots"), "`n_robots` is too large"))
+    let max = sph_sim::limits::MAX_ROBOTS;
+    usize::try_from(n).ok().filter(|&n| n <= max).ok_or_else(|| {
+        errors::parameter(
+            Some("n_robots"),
+            format!("`n_robots` = {n}: expected at most {max} robots (the memory limit sph_sim::limits::MAX_ROBOTS)"),
+        )
+    })
 }
 
 /// The SPH controller; with obstacle detection on (the default), the paper's method.

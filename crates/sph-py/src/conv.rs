@@ -310,9 +310,27 @@ fn index<'py>(obj: &Bound<'py, PyAny>) -> Option<Bound<'py, PyAny>> {
 // ---------------------------------------------------------------------------------------------
 // Parameters: Python values <-> serde_json::Value.
 
+/// Deepest nesting of lists and dicts a parameter may have. The controllers' parameters are
+/// at most 3 levels deep; the bound turns a self-referential or absurdly deep value into a
+/// `ParameterError` instead of a stack overflow.
+pub const MAX_PARAMETER_DEPTH: usize = 32;
+
 /// A Python value (None, bool, int, float, str, list/tuple, dict with str keys, or anything
-/// with `__float__`, such as numpy scalars) as JSON. `key` names it in errors.
+/// with `__float__`, such as numpy scalars) as JSON. `key` names it in errors; lists and
+/// dicts nested deeper than [`MAX_PARAMETER_DEPTH`] (a value that contains itself) are refused.
 pub fn to_json(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Value> {
+    to_json_at(obj, key, 0)
+}
+
+fn to_json_at(obj: &Bound<'_, PyAny>, key: &str, depth: usize) -> PyResult<Value> {
+    if depth > MAX_PARAMETER_DEPTH {
+        return Err(errors::parameter(
+            Some(key),
+            format!(
+                "invalid parameter `{key}`: lists and dicts nested deeper than {MAX_PARAMETER_DEPTH} levels (a value that contains itself?)"
+            ),
+        ));
+    }
     if obj.is_none() {
         return Ok(Value::Null);
     }
@@ -344,14 +362,14 @@ pub fn to_json(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Value> {
                 errors::parameter(Some(key), format!("invalid parameter `{key}`: dict keys must be str"))
             })?;
             let sub = format!("{key}.{k}");
-            map.insert(k, to_json(&v, &sub)?);
+            map.insert(k, to_json_at(&v, &sub, depth + 1)?);
         }
         return Ok(Value::Object(map));
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
         let mut out = Vec::new();
         for (i, v) in obj.try_iter()?.enumerate() {
-            out.push(to_json(&v?, &format!("{key}[{i}]"))?);
+            out.push(to_json_at(&v?, &format!("{key}[{i}]"), depth + 1)?);
         }
         return Ok(Value::Array(out));
     }

@@ -80,15 +80,23 @@ impl PyOrca {
         Ok(p.iter().zip(&v).map(|(p, v)| self.sim.add_agent_with_velocity(*p, *v)).collect())
     }
 
-    /// Add a polygon obstacle: vertices (K, 2), m, counter-clockwise for a solid obstacle
-    /// (RVO2's convention), or two vertices for a two-sided segment. Returns the id of its
-    /// first vertex.
+    /// Add a solid polygon obstacle: vertices (K, 2), m, counter-clockwise (RVO2's
+    /// convention), or two vertices for a two-sided segment. Returns the id of its first
+    /// vertex. Clockwise vertices raise ParameterError (RVO2 would read them as a polygon whose
+    /// outside is blocked: add_bounding_obstacle).
     fn add_obstacle(&mut self, vertices: &Bound<'_, PyAny>) -> PyResult<usize> {
         let v = conv::vectors(vertices, "vertices", None)?;
         if v.len() < 2 {
             return Err(errors::input(format!("`vertices` has {} rows, expected at least 2", v.len())));
         }
         self.sim.add_obstacle(&v).map_err(errors::core_err)
+    }
+
+    /// Add a bounding polygon: vertices (K ≥ 3, 2), m, clockwise; its outside is the obstacle
+    /// (walls around the agents). Returns the id of its first vertex.
+    fn add_bounding_obstacle(&mut self, vertices: &Bound<'_, PyAny>) -> PyResult<usize> {
+        let v = conv::vectors(vertices, "vertices", None)?;
+        self.sim.add_bounding_obstacle(&v).map_err(errors::core_err)
     }
 
     /// Build the obstacle tree now (RVO2's processObstacles). step() does this itself when

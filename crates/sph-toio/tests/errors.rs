@@ -1,5 +1,6 @@
 //! Every decode and encode error path: empty, short, long, unknown type, out of range,
-//! wrong direction, and values refused at construction/encode.
+//! wrong direction, and values refused at construction/encode; and the numeric fields a
+//! notification carries outside the spec's range, decoded as sent and flagged.
 
 use sph_toio::protocol::*;
 use sph_toio::{Characteristic as Ch, CubeCommand, Notification};
@@ -40,6 +41,14 @@ fn range(e: DecodeError, want_field: &str, want_value: i64) {
         }
         other => panic!("expected OutOfRange({want_field}), got {other:?}"),
     }
+}
+
+/// Decoded as sent, with the field outside the spec's range reported.
+#[track_caller]
+fn flagged(ch: Ch, b: &[u8], want_field: &str, want_value: i64) {
+    let got = Notification::decode(ch, b).unwrap_or_else(|e| panic!("must decode: {e}"));
+    let r = got.out_of_range().unwrap_or_else(|| panic!("expected {want_field} flagged in {got:?}"));
+    assert_eq!((r.field, r.value), (want_field, want_value), "{r}");
 }
 
 #[track_caller]
@@ -144,11 +153,11 @@ fn id_errors() {
     long(n(Ch::Id, &[0x03, 0x00]), 1, 2);
     long(n(Ch::Id, &[0x04, 0x00]), 1, 2);
     let mut p = [0x01, 0xC5, 0x02, 0x7F, 0x01, 0x69, 0x01, 0xBC, 0x02, 0x82, 0x01, 0x32, 0x01];
-    range(n(Ch::Id, &p), "center angle", 361);
+    flagged(Ch::Id, &p, "center angle", 361);
     p[5] = 0x32;
     p[11] = 0xFF;
-    range(n(Ch::Id, &p), "sensor angle", 0x01FF);
-    range(n(Ch::Id, &[0x02, 0, 0, 0x38, 0, 0x69, 0x01]), "cube angle", 361);
+    flagged(Ch::Id, &p, "sensor angle", 0x01FF);
+    flagged(Ch::Id, &[0x02, 0, 0, 0x38, 0, 0x69, 0x01], "cube angle", 361);
 }
 
 #[test]
@@ -167,15 +176,15 @@ fn sensor_errors() {
     range(n(Ch::Sensor, &[0x01, 0x01, 0x00, 0x02, 0x01, 0x00]), "double-tap detection", 2);
     range(n(Ch::Sensor, &[0x01, 0x01, 0x00, 0x00, 0x07, 0x00]), "posture detection", 7);
     range(n(Ch::Sensor, &[0x01, 0x01, 0x00, 0x00, 0x00, 0x00]), "posture detection", 0);
-    range(n(Ch::Sensor, &[0x01, 0x01, 0x00, 0x00, 0x01, 0x0B]), "shake detection", 11);
+    flagged(Ch::Sensor, &[0x01, 0x01, 0x00, 0x00, 0x01, 0x0B], "shake detection", 11);
     // Magnetic: 2 or 6 bytes.
     short(n(Ch::Sensor, &[0x02]), 2, 1);
     short(n(Ch::Sensor, &[0x02, 0x00, 0x00]), 6, 3);
     long(n(Ch::Sensor, &[0x02, 0, 0, 0, 0, 0, 0]), 6, 7);
-    range(n(Ch::Sensor, &[0x02, 0x07]), "magnet state", 7);
-    range(n(Ch::Sensor, &[0x02, 0x00, 0x00, 0x0B, 0x00, 0x00]), "direction of magnetic force (X axis)", 11);
-    range(n(Ch::Sensor, &[0x02, 0x00, 0x00, 0x00, 0xF5, 0x00]), "direction of magnetic force (Y axis)", -11);
-    range(n(Ch::Sensor, &[0x02, 0x00, 0x00, 0x00, 0x00, 0x80]), "direction of magnetic force (Z axis)", -128);
+    flagged(Ch::Sensor, &[0x02, 0x07], "magnet state", 7);
+    flagged(Ch::Sensor, &[0x02, 0x00, 0x00, 0x0B, 0x00, 0x00], "direction of magnetic force (X axis)", 11);
+    flagged(Ch::Sensor, &[0x02, 0x00, 0x00, 0x00, 0xF5, 0x00], "direction of magnetic force (Y axis)", -11);
+    flagged(Ch::Sensor, &[0x02, 0x00, 0x00, 0x00, 0x00, 0x80], "direction of magnetic force (Z axis)", -128);
     // Posture angle.
     short(n(Ch::Sensor, &[0x03]), 2, 1);
     range(n(Ch::Sensor, &[0x03, 0x00]), "type of notification content", 0);
@@ -184,10 +193,10 @@ fn sensor_errors() {
     short(n(Ch::Sensor, &[0x03, 0x02, 0, 0, 0, 0, 0, 0, 0, 0]), 18, 10);
     short(n(Ch::Sensor, &[0x03, 0x03, 0, 0, 0, 0, 0, 0]), 14, 8);
     long(n(Ch::Sensor, &[0x03, 0x03, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]), 14, 15);
-    range(n(Ch::Sensor, &[0x03, 0x01, 0xB5, 0x00, 0x00, 0x00, 0x00, 0x00]), "roll", 181);
-    range(n(Ch::Sensor, &[0x03, 0x01, 0x4C, 0xFF, 0x00, 0x00, 0x00, 0x00]), "roll", -180);
-    range(n(Ch::Sensor, &[0x03, 0x01, 0x00, 0x00, 0x5B, 0x00, 0x00, 0x00]), "pitch", 91);
-    range(n(Ch::Sensor, &[0x03, 0x01, 0x00, 0x00, 0x00, 0x00, 0x4C, 0xFF]), "yaw", -180);
+    flagged(Ch::Sensor, &[0x03, 0x01, 0xB5, 0x00, 0x00, 0x00, 0x00, 0x00], "roll", 181);
+    flagged(Ch::Sensor, &[0x03, 0x01, 0x4C, 0xFF, 0x00, 0x00, 0x00, 0x00], "roll", -180);
+    flagged(Ch::Sensor, &[0x03, 0x01, 0x00, 0x00, 0x5B, 0x00, 0x00, 0x00], "pitch", 91);
+    flagged(Ch::Sensor, &[0x03, 0x01, 0x00, 0x00, 0x00, 0x00, 0x4C, 0xFF], "yaw", -180);
 }
 
 #[test]
@@ -287,9 +296,10 @@ fn messages_name_the_problem() {
         n(Ch::Battery, &[0x50, 0x00]).to_string(),
         "battery: battery information takes 1 bytes, got 2"
     );
+    let flagged = Notification::decode(Ch::Id, &[0x02, 0, 0, 0x38, 0, 0x69, 0x01]).unwrap().out_of_range();
     assert_eq!(
-        n(Ch::Id, &[0x02, 0, 0, 0x38, 0, 0x69, 0x01]).to_string(),
-        "id: cube angle = 361 is out of range (expected 0..=360 degrees)"
+        flagged.map(|r| r.to_string()).as_deref(),
+        Some("cube angle = 361 is outside the documented range 0..=360 degrees")
     );
 }
 

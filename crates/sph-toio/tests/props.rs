@@ -43,10 +43,14 @@ proptest! {
         let _ = Message::decode(ch, &bytes);
     }
 
-    /// Whatever decodes re-encodes, and decoding that gives the same bytes again.
+    /// Whatever decodes within the spec's ranges re-encodes, and decoding that gives the same
+    /// bytes again; a field outside them is decoded and flagged, and the encoder (which
+    /// writes only what the spec allows) refuses it.
     #[test]
     fn decode_encode_is_stable(ch in characteristic(), bytes in payload()) {
-        if let Ok(n) = Notification::decode(ch, &bytes) {
+        if let Some((n, r)) = Notification::decode(ch, &bytes).ok().and_then(|n| n.out_of_range().map(|r| (n, r))) {
+            prop_assert!(n.encode().is_err(), "{r} encoded");
+        } else if let Ok(n) = Notification::decode(ch, &bytes) {
             let once = n.encode().expect("a decoded notification encodes");
             let again = Notification::decode(ch, &once).expect("re-decodes");
             prop_assert_eq!(&again.encode().expect("re-encodes"), &once);

@@ -159,26 +159,48 @@ impl OrcaSimulator {
         self.invalidate_results();
     }
 
-    /// Add a polygon obstacle (RVO2's `addObstacle`): vertices in counter-clockwise order for
-    /// a solid obstacle (clockwise makes its outside the obstacle), or two vertices for a
-    /// two-sided segment. Returns the id of its first vertex. The obstacle takes effect after
-    /// [`process_obstacles`](Self::process_obstacles), which [`step`](Self::step) calls itself
-    /// when obstacles were added since the last processing.
+    /// Add a solid polygon obstacle (RVO2's `addObstacle`): vertices in counter-clockwise
+    /// order, or two vertices for a two-sided segment. Returns the id of its first vertex. The
+    /// obstacle takes effect after [`process_obstacles`](Self::process_obstacles), which
+    /// [`step`](Self::step) calls itself when obstacles were added since the last processing.
+    ///
+    /// Clockwise vertices are refused rather than reoriented: RVO2 reads them as an obstacle
+    /// whose outside is blocked (agents inside it cross its edges freely from within), which a
+    /// solid obstacle listed the wrong way round silently becomes. That reading is
+    /// [`add_bounding_obstacle`](Self::add_bounding_obstacle).
     ///
     /// # Errors
-    /// [`CoreError::InvalidParameter`] for fewer than two vertices, and
-    /// [`CoreError::NonFiniteInput`] for a NaN or infinite coordinate (`index` is the vertex).
+    /// [`CoreError::InvalidParameter`] for fewer than two vertices or a clockwise polygon (its
+    /// signed area, m², is the value), and [`CoreError::NonFiniteInput`] for a NaN or
+    /// infinite coordinate (`index` is the vertex).
     pub fn add_obstacle(&mut self, vertices: &[Vector]) -> Result<usize, CoreError> {
-        if vertices.len() < 2 {
+        check_vertices(vertices)?;
+        let area = signed_area(vertices);
+        if vertices.len() > 2 && area <= 0.0 {
             return Err(CoreError::invalid(
-                "obstacle vertices",
-                vertices.len() as f64,
-                "at least 2 vertices",
+                "obstacle vertices (signed area, m²)",
+                area as f64,
+                "counter-clockwise vertices (area > 0); clockwise ones make the polygon's outside the obstacle: use add_bounding_obstacle for that",
             ));
         }
-        if let Some((index, v)) = vertices.iter().enumerate().find(|(_, v)| !is_finite(v)) {
-            let value = if v.x.is_finite() { v.y } else { v.x };
-            return Err(CoreError::NonFiniteInput { what: "obstacle vertex", index, value: value as f64 });
+        Ok(self.obstacles.add(vertices))
+    }
+
+    /// Add a bounding polygon (RVO2's `addObstacle` with clockwise vertices): its outside is
+    /// the obstacle, e.g. walls enclosing the agents. Returns the id of its first vertex.
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] for fewer than three vertices or a counter-clockwise
+    /// polygon, and [`CoreError::NonFiniteInput`] as [`add_obstacle`](Self::add_obstacle).
+    pub fn add_bounding_obstacle(&mut self, vertices: &[Vector]) -> Result<usize, CoreError> {
+        check_vertices(vertices)?;
+        let area = signed_area(vertices);
+        if vertices.len() < 3 || area >= 0.0 {
+            return Err(CoreError::invalid(
+                "bounding obstacle vertices (signed area, m²)",
+                area as f64,
+                "at least 3 clockwise vertices (area < 0)",
+            ));
         }
         Ok(self.obstacles.add(vertices))
     }
@@ -464,4 +486,22 @@ impl OrcaSimulator {
     pub fn obstacle_unit_dir(&self, v: usize) -> Vector {
         self.obstacles.vertices[v].unit_dir
     }
+}
+
+/// At least two vertices, all finite.
+fn check_vertices(vertices: &[Vector]) -> Result<(), CoreError> {
+    if vertices.len() < 2 {
+        return Err(CoreError::invalid("obstacle vertices", vertices.len() as f64, "at least 2 vertices"));
+    }
+    if let Some((index, v)) = vertices.iter().enumerate().find(|(_, v)| !is_finite(v)) {
+        let value = if v.x.is_finite() { v.y } else { v.x };
+        return Err(CoreError::NonFiniteInput { what: "obstacle vertex", index, value: value as f64 });
+    }
+    Ok(())
+}
+
+/// Signed area of a polygon, m² (shoelace formula): positive counter-clockwise.
+fn signed_area(vertices: &[Vector]) -> Real {
+    let n = vertices.len();
+    0.5 * (0..n).map(|k| vertices[k].perp(&vertices[(k + 1) % n])).sum::<Real>()
 }

@@ -150,6 +150,8 @@ class Orca:
         """Add agents; returns their ids."""
     def add_obstacle(self, vertices: _ArrayLike) -> int:
         """Add a polygon obstacle (counter-clockwise); returns its first vertex id."""
+    def add_bounding_obstacle(self, vertices: _ArrayLike) -> int:
+        """Add a bounding polygon (clockwise, its outside blocked); returns its first vertex id."""
     def process_obstacles(self) -> None:
         """Build the obstacle tree now."""
     def set_pref_velocities(self, velocities: _ArrayLike) -> None:

@@ -104,6 +104,26 @@ pub(super) fn controller_arg(
                 format!("the controller drives {n} robots but the scenario has {}", scenario.robots.count),
             ));
         }
+        // The trial drives every robot to the scenario's goal point: a controller built for
+        // another goal would have it replaced without a word.
+        let g = scenario.goal.point;
+        let same = match c.goal() {
+            crate::controller::Goal::Single(p) => (p.x - g[0]).abs() <= 1e-6 && (p.y - g[1]).abs() <= 1e-6,
+            crate::controller::Goal::PerRobot(_) => false,
+        };
+        if !same {
+            let had = match c.goal() {
+                crate::controller::Goal::Single(p) => format!("goal [{}, {}]", p.x, p.y),
+                crate::controller::Goal::PerRobot(_) => "one goal per robot".to_owned(),
+            };
+            return Err(errors::parameter(
+                Some("controller"),
+                format!(
+                    "the controller was built with {had}, but the simulation drives every robot to the scenario's goal.point [{}, {}]: build it with goal=scenario.goal, or pass the controller's name",
+                    g[0], g[1]
+                ),
+            ));
+        }
         return Ok(ControllerSpec { kind: c.kind(), params: *c.controller_params() });
     }
     Err(PyTypeError::new_err("`controller` must be a controller name (str) or a Controller"))

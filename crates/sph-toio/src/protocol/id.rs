@@ -1,7 +1,7 @@
 //! ID information characteristic `10B20101-…` (spec `id.md`): read and notify only.
 
 use super::wire::{Bytes, Out, check_range, exact, tag};
-use super::{Characteristic, DecodeError, EncodeError, Frame};
+use super::{Characteristic, DecodeError, EncodeError, Frame, OutOfRange};
 
 const CH: Characteristic = Characteristic::Id;
 
@@ -52,16 +52,34 @@ pub enum IdInformation {
     StandardIdMissed,
 }
 
-fn angle(b: &Bytes<'_>, i: usize, field: &'static str) -> Result<u16, DecodeError> {
-    let a = b.u16(i)?;
-    if a > 360 { Err(b.range(field, a, "0..=360 degrees")) } else { Ok(a) }
+fn angle_outside(field: &'static str, a: u16) -> Option<OutOfRange> {
+    (a > 360).then_some(OutOfRange { field, value: a.into(), expected: "0..=360 degrees" })
+}
+
+impl PositionId {
+    /// The first angle above 360 degrees (the spec's range), centre first. The coordinates
+    /// are read as sent; a caller needing the heading checks `center angle` here.
+    pub fn out_of_range(&self) -> Option<OutOfRange> {
+        angle_outside("center angle", self.center_angle).or(angle_outside("sensor angle", self.sensor_angle))
+    }
 }
 
 impl IdInformation {
-    /// Decode.
+    /// The first field outside the spec's documented range (an angle above 360 degrees):
+    /// [`decode`](Self::decode) keeps it as sent rather than drop the pose with it.
+    pub fn out_of_range(&self) -> Option<OutOfRange> {
+        match self {
+            IdInformation::PositionId(p) => p.out_of_range(),
+            IdInformation::StandardId(s) => angle_outside("cube angle", s.angle),
+            _ => None,
+        }
+    }
+
+    /// Decode. An angle above 360 degrees is kept as sent and reported by
+    /// [`out_of_range`](Self::out_of_range).
     ///
     /// # Errors
-    /// [`DecodeError`] for a bad length or type byte, or an angle over 360.
+    /// [`DecodeError`] for a bad length or type byte.
     pub fn decode(bytes: &[u8]) -> Result<IdInformation, DecodeError> {
         let b = Bytes::new(CH, bytes);
         match tag(CH, bytes)? {
@@ -70,18 +88,15 @@ impl IdInformation {
                 Ok(IdInformation::PositionId(PositionId {
                     center_x: b.u16(1)?,
                     center_y: b.u16(3)?,
-                    center_angle: angle(&b, 5, "center angle")?,
+                    center_angle: b.u16(5)?,
                     sensor_x: b.u16(7)?,
                     sensor_y: b.u16(9)?,
-                    sensor_angle: angle(&b, 11, "sensor angle")?,
+                    sensor_angle: b.u16(11)?,
                 }))
             }
             0x02 => {
                 exact(CH, "Standard ID", bytes, 7)?;
-                Ok(IdInformation::StandardId(StandardId {
-                    value: b.u32(1)?,
-                    angle: angle(&b, 5, "cube angle")?,
-                }))
+                Ok(IdInformation::StandardId(StandardId { value: b.u32(1)?, angle: b.u16(5)? }))
             }
             0x03 => {
                 exact(CH, "Position ID missed", bytes, 1)?;

@@ -441,7 +441,36 @@ impl_from!(Notification::Button(ButtonInformation));
 impl_from!(Notification::Battery(BatteryInformation));
 impl_from!(Notification::Configuration(ConfigurationResponse));
 
+/// A decoded field outside the range the spec documents for it, kept as the wire carried it
+/// (the official SDKs decode such values too): e.g. a pitch of 120° or a magnetic direction
+/// of 12. Reported by the notifications' `out_of_range` methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct OutOfRange {
+    /// The spec's name of the field.
+    pub field: &'static str,
+    /// The value sent.
+    pub value: i64,
+    /// The documented range.
+    pub expected: &'static str,
+}
+
+impl core::fmt::Display for OutOfRange {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "{} = {} is outside the documented range {}", self.field, self.value, self.expected)
+    }
+}
+
 impl Notification {
+    /// The first field outside the spec's documented range, if any (ID and sensor
+    /// notifications; the others refuse such values when decoding).
+    pub fn out_of_range(&self) -> Option<OutOfRange> {
+        match self {
+            Notification::Id(i) => i.out_of_range(),
+            Notification::Sensor(s) => s.out_of_range(),
+            _ => None,
+        }
+    }
+
     /// The characteristic this notification comes from.
     pub const fn characteristic(&self) -> Characteristic {
         match self {

@@ -2,7 +2,7 @@
 //! magnetic sensor (`magnetic_sensor.md`) and posture angle (`high_precision_tilt_sensor.md`).
 
 use super::wire::{Bytes, Out, check_range, exact, tag, wire_enum};
-use super::{Characteristic, DecodeError, EncodeError, Frame};
+use super::{Characteristic, DecodeError, EncodeError, Frame, OutOfRange};
 
 const CH: Characteristic = Characteristic::Sensor;
 
@@ -230,28 +230,73 @@ pub enum SensorInformation {
     PostureAngle(PostureAngle),
 }
 
-fn direction(b: &Bytes<'_>, i: usize, field: &'static str) -> Result<i8, DecodeError> {
-    let v = b.i8(i)?;
-    if (-10..=10).contains(&v) { Ok(v) } else { Err(b.range(field, v, "-10..=10")) }
+/// The first of `checks` (field, value, lowest, highest, expected) outside its range.
+fn first_outside(checks: &[(&'static str, i64, i64, i64, &'static str)]) -> Option<OutOfRange> {
+    checks.iter().find(|c| !(c.2..=c.3).contains(&c.1)).map(|&(field, value, _, _, expected)| OutOfRange {
+        field,
+        value,
+        expected,
+    })
 }
 
-fn euler(
-    b: &Bytes<'_>,
-    i: usize,
-    field: &'static str,
-    lo: i16,
-    hi: i16,
-    expected: &'static str,
-) -> Result<i16, DecodeError> {
-    let v = b.i16(i)?;
-    if (lo..=hi).contains(&v) { Ok(v) } else { Err(b.range(field, v, expected)) }
+impl MotionDetection {
+    /// The first field outside the spec's documented range (shake level above 10), which
+    /// [`SensorInformation::decode`] keeps as sent.
+    pub fn out_of_range(&self) -> Option<OutOfRange> {
+        first_outside(&[("shake detection", self.shake.unwrap_or(0).into(), 0, 10, "0..=10")])
+    }
+}
+
+impl MagneticSensorInformation {
+    /// The first field outside the spec's documented range (magnet state above 6, a force
+    /// direction beyond ±10), which [`SensorInformation::decode`] keeps as sent.
+    pub fn out_of_range(&self) -> Option<OutOfRange> {
+        let f = self.force.unwrap_or(MagneticForce {
+            strength: 0,
+            direction_x: 0,
+            direction_y: 0,
+            direction_z: 0,
+        });
+        first_outside(&[
+            ("magnet state", self.magnet_state.into(), 0, 6, "0..=6"),
+            ("direction of magnetic force (X axis)", f.direction_x.into(), -10, 10, "-10..=10"),
+            ("direction of magnetic force (Y axis)", f.direction_y.into(), -10, 10, "-10..=10"),
+            ("direction of magnetic force (Z axis)", f.direction_z.into(), -10, 10, "-10..=10"),
+        ])
+    }
+}
+
+impl EulerAngles {
+    /// The first angle outside the spec's documented range (roll or yaw outside −179..=180,
+    /// pitch beyond ±90 degrees), which [`SensorInformation::decode`] keeps as sent.
+    pub fn out_of_range(&self) -> Option<OutOfRange> {
+        first_outside(&[
+            ("roll", self.roll.into(), -179, 180, "-179..=180 degrees"),
+            ("pitch", self.pitch.into(), -90, 90, "-90..=90 degrees"),
+            ("yaw", self.yaw.into(), -179, 180, "-179..=180 degrees"),
+        ])
+    }
 }
 
 impl SensorInformation {
-    /// Decode.
+    /// The first field outside the spec's documented range, if any: [`decode`](Self::decode)
+    /// keeps such fields as sent (as the official SDKs do) rather than refuse the whole
+    /// notification, and reports them here.
+    pub fn out_of_range(&self) -> Option<OutOfRange> {
+        match self {
+            SensorInformation::Motion(m) => m.out_of_range(),
+            SensorInformation::Magnetic(m) => m.out_of_range(),
+            SensorInformation::PostureAngle(PostureAngle::Euler(e)) => e.out_of_range(),
+            SensorInformation::PostureAngle(_) => None,
+        }
+    }
+
+    /// Decode. Numeric fields outside the spec's documented ranges (shake level, magnet
+    /// state, force direction, Euler angles) are kept as sent and reported by
+    /// [`out_of_range`](Self::out_of_range).
     ///
     /// # Errors
-    /// [`DecodeError`] for a bad length, type byte, format or field.
+    /// [`DecodeError`] for a bad length, type byte, format, flag or posture.
     pub fn decode(bytes: &[u8]) -> Result<SensorInformation, DecodeError> {
         let b = Bytes::new(CH, bytes);
         match tag(CH, bytes)? {
@@ -287,15 +332,8 @@ impl SensorInformation {
                 } else {
                     (None, None)
                 };
-                let shake = if len == 6 {
-                    let s = b.u8(5)?;
-                    if s > 10 {
-                        return Err(b.range("shake detection", s, "0..=10"));
-                    }
-                    Some(s)
-                } else {
-                    None
-                };
+                // Kept as sent even above 10 (the official SDKs decode it): see `out_of_range`.
+                let shake = if len == 6 { Some(b.u8(5)?) } else { None };
                 Ok(SensorInformation::Motion(MotionDetection {
                     horizontal: b.flag(1, "horizontal detection")?,
                     collision: b.flag(2, "collision detection")?,
@@ -319,16 +357,14 @@ impl SensorInformation {
                         DecodeError::TooLong { characteristic: CH, message: MSG, expected: 6, actual: len }
                     });
                 }
+                // Fields outside the documented ranges are kept as sent: see `out_of_range`.
                 let state = b.u8(1)?;
-                if state > 6 {
-                    return Err(b.range("magnet state", state, "0..=6"));
-                }
                 let force = if len == 6 {
                     Some(MagneticForce {
                         strength: b.u8(2)?,
-                        direction_x: direction(&b, 3, "direction of magnetic force (X axis)")?,
-                        direction_y: direction(&b, 4, "direction of magnetic force (Y axis)")?,
-                        direction_z: direction(&b, 5, "direction of magnetic force (Z axis)")?,
+                        direction_x: b.i8(3)?,
+                        direction_y: b.i8(4)?,
+                        direction_z: b.i8(5)?,
                     })
                 } else {
                     None
@@ -347,11 +383,8 @@ impl SensorInformation {
                 let angle = match PostureAngleFormat::read(&b, 1)? {
                     PostureAngleFormat::Euler => {
                         exact(CH, "posture angle (Euler angles)", bytes, 8)?;
-                        PostureAngle::Euler(EulerAngles {
-                            roll: euler(&b, 2, "roll", -179, 180, "-179..=180 degrees")?,
-                            pitch: euler(&b, 4, "pitch", -90, 90, "-90..=90 degrees")?,
-                            yaw: euler(&b, 6, "yaw", -179, 180, "-179..=180 degrees")?,
-                        })
+                        // Angles outside the documented ranges are kept as sent: `out_of_range`.
+                        PostureAngle::Euler(EulerAngles { roll: b.i16(2)?, pitch: b.i16(4)?, yaw: b.i16(6)? })
                     }
                     PostureAngleFormat::Quaternion => {
                         exact(CH, "posture angle (quaternion)", bytes, 18)?;
