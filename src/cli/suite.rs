@@ -77,6 +77,7 @@ pub fn run_suite(args: &SuiteArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         check_plot_path(p)?;
     }
+    super::sim::check_output("--json", Some(&args.json), &[])?;
     let kinds = controllers(&args.controllers)?;
     let names: Vec<String> = kinds.iter().map(|k| k.name().to_owned()).collect();
     let profile_name =
