@@ -140,3 +140,17 @@ fn ctrl_c_says_what_is_kept_and_kill_9_never_loses_the_checkpoint() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("resuming: ") && err.contains("of 400 trials kept from"), "{err}");
 }
+
+#[test]
+fn toio_decode_keeps_an_out_of_range_pitch_and_warns() {
+    // Euler angles with pitch 91° (the spec says ±90°): decoded, and flagged on stderr.
+    let out = bin()
+        .args(["toio", "decode", "sensor", "03", "01", "00", "00", "5B", "00", "00", "00", "--compact"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let json = String::from_utf8_lossy(&out.stdout);
+    assert!(json.contains("\"pitch\":91"), "{json}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("warning: pitch = 91 is outside the documented range"), "{err}");
+}
