@@ -220,6 +220,30 @@ impl CellGrid {
     }
 }
 
+#[cfg(feature = "parallel")]
+impl CellGrid {
+    /// Number of cell rows (0 for an empty grid).
+    pub(crate) fn rows(&self) -> usize {
+        self.ny
+    }
+
+    /// The first sorted slot of cell row `y`; `row_start(rows())` is the point count. A
+    /// slot's forward half shell ([`CellGrid::half_shell_ranges`]) lies in its own row and
+    /// the next.
+    pub(crate) fn row_start(&self, y: usize) -> u32 {
+        self.start[y * self.stride]
+    }
+
+    /// The sorted slot of original point `i` (`u32::MAX` if it was left out): the inverse of
+    /// [`CellGrid::order`], one point at a time.
+    pub(crate) fn slot_of_point(&self, i: usize) -> u32 {
+        match self.cell_of[i] {
+            u32::MAX => u32::MAX,
+            c => self.start[c as usize] + self.rank[i],
+        }
+    }
+}
+
 fn libm_sqrt(x: f64) -> f64 {
     nalgebra::ComplexField::sqrt(x)
 }

@@ -267,6 +267,11 @@ impl Controller for SphController {
     fn step(&mut self, obs: &Observation<'_>, out: &mut [Command]) -> Result<(), CoreError> {
         obs.validate(self.n)?;
         check_out(out, self.n)?;
+        #[cfg(feature = "parallel")]
+        if self.parallel_applies() {
+            self.step_parallel(obs, out);
+            return Ok(());
+        }
         // The passes are all `#[inline(always)]`, so each level compiles them anew.
         let isa = self.isa;
         isa.run(StepJob { c: self, obs, out });

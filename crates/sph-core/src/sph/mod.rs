@@ -37,6 +37,8 @@
 //! - `scratch.rs`: the per-step arrays in cell (slot) order, and the 32-byte neighbour record.
 //! - `passes.rs`: the pair passes (density, stress, force) over the neighbour list.
 //! - `obstacle.rs`: the obstacle term (eq. 13) and its scan arrays.
+//! - `parallel.rs` (feature `parallel`): the same step over the threads of the current rayon
+//!   pool, to the same bits.
 //! - `step.rs`: the per-robot stages of a step (observe, sort, detect, integrate) and their
 //!   order.
 //! - `controller.rs`: [`SphController`], its construction, accessors and [`Controller`] impl.
@@ -48,6 +50,8 @@
 mod controller;
 mod obstacle;
 mod options;
+#[cfg(feature = "parallel")]
+mod parallel;
 mod params;
 mod passes;
 mod scratch;

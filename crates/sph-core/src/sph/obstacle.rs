@@ -8,7 +8,7 @@ use super::controller::SphController;
 use super::options::NeighborSearch;
 
 /// the x86-64 baseline; NEON).
-const LANES: usize = 4;
+pub(super) const LANES: usize = 4;
 
 /// Below this many collision points the obstacle term scans them all; above, a grid is used.
 pub(super) const POINT_GRID_THRESHOLD: usize = 48;
@@ -17,7 +17,7 @@ pub(super) const POINT_GRID_THRESHOLD: usize = 48;
 /// reaches `reach` (∞ without a horizon): inside the support, not on the robot, and nearer than
 /// the reach.
 #[inline(always)]
-fn point_acts(k: &Kernel, r2: Real, reach: Real) -> bool {
+pub(super) fn point_acts(k: &Kernel, r2: Real, reach: Real) -> bool {
     r2 >= 1e-12 && r2 <= k.cutoff2 && r2 < reach * reach
 }
 
@@ -26,7 +26,7 @@ fn point_acts(k: &Kernel, r2: Real, reach: Real) -> bool {
 /// horizon (`inv_delta` = 1/δ, 0 without a horizon), over max(r², r_min²). Branch-free, so
 /// loops over it vectorise.
 #[inline(always)]
-fn point_factor(k: &Kernel, r2: Real, rmin2: Real, reach: Real, inv_delta: Real) -> Real {
+pub(super) fn point_factor(k: &Kernel, r2: Real, rmin2: Real, reach: Real, inv_delta: Real) -> Real {
     let w = k.alpha * fast_exp_neg(-r2 * k.inv_h2);
     let fade = (reach - sqrt(r2)) * inv_delta;
     let w = if inv_delta > 0.0 && fade < 1.0 { w * fade } else { w };

@@ -14,7 +14,7 @@ use super::scratch::{MASS_OVER_DENSITY, POS_X, POS_Y, STRESS_XX, STRESS_XY, STRE
 impl SphController {
     /// The Tait equation of state (eq. 5) for every slot, `rho` → `out`.
     #[inline(always)]
-    fn pressures(p: &SphParams, rho: &[Real], out: &mut [Real]) {
+    pub(super) fn pressures(p: &SphParams, rho: &[Real], out: &mut [Real]) {
         let eos = |pow: Real| {
             let pr = p.stiffness * p.rest_density * (pow - 1.0);
             if p.options.clamp_negative_pressure && pr < 0.0 { 0.0 } else { pr }

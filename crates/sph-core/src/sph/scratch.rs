@@ -80,4 +80,11 @@ pub(super) struct Scratch {
     pub(super) obstacle_x: Vec<Real>,
     /// y of each slot's f_obs sum before K_obs (see `obstacle_x`).
     pub(super) obstacle_y: Vec<Real>,
+    /// The parallel step's pair lists, one per chunk of cell rows (they stand in for
+    /// `pair_start` … `pair_repulsion`).
+    #[cfg(feature = "parallel")]
+    pub(super) chunks: Vec<super::parallel::PairChunk>,
+    /// The parallel step's candidate ranges of each collision point in the robots' grid.
+    #[cfg(feature = "parallel")]
+    pub(super) point_ranges: Vec<[(u32, u32); 3]>,
 }

@@ -33,6 +33,53 @@ impl crate::isa::Job for StepJob<'_, '_> {
     }
 }
 
+/// One robot's detector state and the outputs `observe` writes for it.
+pub(super) struct RobotDetect<'a> {
+    /// The detector's state.
+    pub(super) state: &'a mut DetectorState,
+    /// The controller velocity state (zeroed for an inactive robot), m/s.
+    pub(super) velocity: &'a mut Vector,
+    /// The observed velocity v'_i (eq. 11), m/s.
+    pub(super) observed: &'a mut Vector,
+    /// The `HIT_*` flags of this step.
+    pub(super) hits: &'a mut u8,
+}
+
+impl RobotDetect<'_> {
+    /// The detector integrals (eq. 11–12) and the stagnation detector for one robot at
+    /// effective centre `q`, `d_goal` from its target, whose last obstacle term was
+    /// `last_obstacle`; an inactive robot is reset.
+    #[inline(always)]
+    pub(super) fn update(
+        self,
+        p: &super::params::SphParams,
+        active: bool,
+        q: Vector,
+        d_goal: Real,
+        last_obstacle: Vector,
+    ) {
+        if active {
+            let first = self.state.prev_q.is_none();
+            let (v, hit) = detector::update(&p.detector, self.state, q, p.period, p.v_max);
+            *self.observed = v;
+            *self.hits = if hit { HIT_COLLISION } else { 0 };
+            if let Some(st) = &p.detector.stagnation
+                && p.detector.enabled
+                && !first
+                && detector::update_stagnation(st, self.state, v, d_goal)
+                && (!st.near_points_only || last_obstacle != Vector::zeros())
+            {
+                *self.hits |= HIT_STAGNATION;
+            }
+        } else {
+            *self.state = DetectorState::default();
+            *self.velocity = Vector::zeros();
+            *self.observed = Vector::zeros();
+            *self.hits = 0;
+        }
+    }
+}
+
 impl SphController {
     /// One step after the input checks: the passes in order.
     #[inline(always)]
@@ -58,7 +105,6 @@ impl SphController {
     pub(super) fn observe(&mut self, obs: &Observation<'_>) {
         let n = self.n;
         let p = self.params;
-        let dt = p.period;
         // Three loops, so that the trigonometry, the goal distances and the detector's
         // divisions each run back to back (the last two vectorise or pipeline).
         for ((r, sc), q) in obs.robots.iter().zip(&mut self.heading_sin_cos).zip(&mut self.centres) {
@@ -81,26 +127,13 @@ impl SphController {
             }
         }
         for i in 0..n {
-            if obs.is_active(i) {
-                let first = self.detector_states[i].prev_q.is_none();
-                let (v, hit) =
-                    detector::update(&p.detector, &mut self.detector_states[i], self.centres[i], dt, p.v_max);
-                self.observed_velocity[i] = v;
-                self.hits[i] = if hit { HIT_COLLISION } else { 0 };
-                if let Some(st) = &p.detector.stagnation
-                    && p.detector.enabled
-                    && !first
-                    && detector::update_stagnation(st, &mut self.detector_states[i], v, self.goal_distance[i])
-                    && (!st.near_points_only || self.terms[i].obstacle != Vector::zeros())
-                {
-                    self.hits[i] |= HIT_STAGNATION;
-                }
-            } else {
-                self.detector_states[i] = DetectorState::default();
-                self.velocity[i] = Vector::zeros();
-                self.observed_velocity[i] = Vector::zeros();
-                self.hits[i] = 0;
-            }
+            let r = RobotDetect {
+                state: &mut self.detector_states[i],
+                velocity: &mut self.velocity[i],
+                observed: &mut self.observed_velocity[i],
+                hits: &mut self.hits[i],
+            };
+            r.update(&p, obs.is_active(i), self.centres[i], self.goal_distance[i], self.terms[i].obstacle);
         }
     }
 
@@ -174,62 +207,101 @@ impl SphController {
     /// Sum the terms, integrate (eq. 9, 14) and convert (eq. 15), in the caller's robot order.
     #[inline(always)]
     pub(super) fn integrate(&mut self, obs: &Observation<'_>, out: &mut [Command], point_side: bool) {
+        for i in 0..self.n {
+            match self.robot_update(obs, i, self.velocity[i], point_side) {
+                Some((v, terms)) => {
+                    self.velocity[i] = v;
+                    self.terms[i] = terms;
+                }
+                // Inactive: `observe` zeroed its velocity, so it is commanded to stand still.
+                None => self.terms[i] = ForceTerms::default(),
+            }
+        }
+        self.convert(out);
+    }
+
+    /// Robot `i`'s force terms and new velocity state (eq. 9, 14) from its state `v_old`;
+    /// `None` for an inactive robot.
+    #[inline(always)]
+    pub(super) fn robot_update(
+        &self,
+        obs: &Observation<'_>,
+        i: usize,
+        v_old: Vector,
+        point_side: bool,
+    ) -> Option<(Vector, ForceTerms)> {
         let p = self.params;
         let dt = p.period;
-        for i in 0..self.n {
-            let slot = self.scratch.slot_of[i];
-            if slot == u32::MAX {
-                // Inactive: `observe` zeroed its velocity, so it is commanded to stand still.
-                self.terms[i] = ForceTerms::default();
-                continue;
-            }
-            let a = slot as usize;
-            let q = self.centres[i];
-            let damped = match p.options.damping {
-                Damping::State => self.velocity[i],
-                Damping::Observed => self.observed_velocity[i],
-                Damping::PaperLiteral => -self.velocity[i],
-            };
-            let terms = ForceTerms {
-                density: self.scratch.density[a],
-                pressure: self.scratch.pressure[a],
-                sph: Vector::new(self.scratch.sph_rep_force[a][0], self.scratch.sph_rep_force[a][1]),
-                repulsion: Vector::new(self.scratch.sph_rep_force[a][2], self.scratch.sph_rep_force[a][3])
-                    * p.k_rep,
-                position: (obs.targets.get(i) - q) * p.k_p - damped * p.k_d,
-                obstacle: if point_side {
-                    self.obstacle_gain(self.scratch.obstacle_x[a], self.scratch.obstacle_y[a])
-                } else if p.detector.enabled {
-                    self.obstacle_force(q, self.goal_distance[i])
-                } else {
-                    Vector::zeros()
-                },
-            };
-            let mut v = self.velocity[i] + terms.total() * dt;
-            if p.options.saturate {
-                v = clamp_norm(v, p.v_max);
-            }
-            if !crate::math::is_finite(&v) {
-                // Only reachable with overflowing input (|q| ~ 1e38): stop rather than emit NaN.
-                v = Vector::zeros();
-            }
-            self.velocity[i] = v;
-            self.terms[i] = terms;
+        let slot = self.scratch.slot_of[i];
+        if slot == u32::MAX {
+            return None;
         }
-        // The conversion in a loop of its own: it depends on nothing above but `vel`, so its
-        // divisions pipeline across robots.
+        let a = slot as usize;
+        let q = self.centres[i];
+        let damped = match p.options.damping {
+            Damping::State => v_old,
+            Damping::Observed => self.observed_velocity[i],
+            Damping::PaperLiteral => -v_old,
+        };
+        let terms = ForceTerms {
+            density: self.scratch.density[a],
+            pressure: self.scratch.pressure[a],
+            sph: Vector::new(self.scratch.sph_rep_force[a][0], self.scratch.sph_rep_force[a][1]),
+            repulsion: Vector::new(self.scratch.sph_rep_force[a][2], self.scratch.sph_rep_force[a][3])
+                * p.k_rep,
+            position: (obs.targets.get(i) - q) * p.k_p - damped * p.k_d,
+            obstacle: if point_side {
+                self.obstacle_gain(self.scratch.obstacle_x[a], self.scratch.obstacle_y[a])
+            } else if p.detector.enabled {
+                self.obstacle_force(q, self.goal_distance[i])
+            } else {
+                Vector::zeros()
+            },
+        };
+        let mut v = v_old + terms.total() * dt;
+        if p.options.saturate {
+            v = clamp_norm(v, p.v_max);
+        }
+        if !crate::math::is_finite(&v) {
+            // Only reachable with overflowing input (|q| ~ 1e38): stop rather than emit NaN.
+            v = Vector::zeros();
+        }
+        Some((v, terms))
+    }
+
+    /// The conversion (eq. 15) of every robot's velocity state, in a loop of its own: it
+    /// depends on nothing of `integrate` but the velocities, so its divisions pipeline across
+    /// robots.
+    #[inline(always)]
+    fn convert(&mut self, out: &mut [Command]) {
+        let p = self.params;
         for (((out_i, &(sn, cs)), &v), det) in
             out.iter_mut().zip(&self.heading_sin_cos).zip(&self.velocity).zip(&mut self.detector_states)
         {
-            let cmd = p.drive.command_sin_cos(sn, cs, v);
-            det.prev_cmd = match p.detector.command {
-                DetectorCommand::Saturated => v,
-                DetectorCommand::Achieved => cmd.velocity,
-            };
-            *out_i = cmd;
+            *out_i = convert_one(&p, sn, cs, v, det);
         }
     }
+}
 
+/// One robot's command from its velocity state `v` and heading (sin θ, cos θ), and the
+/// command the detector compares the next motion with.
+#[inline(always)]
+pub(super) fn convert_one(
+    p: &super::params::SphParams,
+    sn: Real,
+    cs: Real,
+    v: Vector,
+    det: &mut DetectorState,
+) -> Command {
+    let cmd = p.drive.command_sin_cos(sn, cs, v);
+    det.prev_cmd = match p.detector.command {
+        DetectorCommand::Saturated => v,
+        DetectorCommand::Achieved => cmd.velocity,
+    };
+    cmd
+}
+
+impl SphController {
     /// Whether another robot blocks robot in slot `a` in its commanded direction.
     #[inline(always)]
     pub(super) fn jammed(&self, a: usize, cmd: Vector, dist: Real) -> bool {

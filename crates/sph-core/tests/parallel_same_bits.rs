@@ -1,0 +1,111 @@
+//! With the `parallel` feature the SPH step spreads over the threads of the current rayon
+//! pool; every thread count must give the serial step's numbers to the bit: commands, force
+//! terms, detections and collision points, on a swarm with collision points, slowed robots
+//! (the detector's input) and robots left out.
+#![cfg(feature = "parallel")]
+
+use sph_core::prelude::*;
+use sph_core::rng::SplitMix64;
+
+/// Everything a step leaves behind, as bits.
+#[derive(Debug, PartialEq, Eq)]
+struct Record {
+    commands: Vec<u32>,
+    terms: Vec<u32>,
+    points: Vec<u32>,
+    detections: u64,
+}
+
+fn bits(v: &Vector) -> [u32; 2] {
+    [v.x.to_bits(), v.y.to_bits()]
+}
+
+/// `steps` cycles of `n` robots at about 20 neighbours per kernel support, in a pool of
+/// `threads` threads; robots whose index is a multiple of 7 move at half their command (so the
+/// detector fires) and every 50th is left out.
+fn run(n: usize, steps: usize, threads: usize) -> Vec<Record> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
+    pool.install(|| {
+        let params = SphParams::default();
+        let spacing = (sph_core::math::PI * (params.kappa * params.h).powi(2) / 20.0).sqrt();
+        let side = (n as f64).sqrt().ceil() as usize;
+        let mut rng = SplitMix64::new(5);
+        let mut robots: Vec<RobotObservation> = (0..n)
+            .map(|i| {
+                let p = Vector::new((i % side) as Real, (i / side) as Real) * spacing;
+                RobotObservation::new(
+                    p + Vector::new(rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05)),
+                    rng.uniform(-3.1, 3.1),
+                )
+            })
+            .collect();
+        let targets: Vec<Vector> = robots.iter().map(|r| r.position + Vector::new(0.8, -0.3)).collect();
+        let active: Vec<bool> = (0..n).map(|i| i % 50 != 3).collect();
+        let mut capped = params;
+        capped.memory.max_points = Some((n / 10).max(8));
+        let mut c = SphController::new(capped, n).expect("valid parameters");
+        for _ in 0..(n / 20).max(60) {
+            let r = robots[(rng.next_u64() % n as u64) as usize].position;
+            c.add_collision_point(r + Vector::new(0.05, 0.0)).expect("finite");
+        }
+        let mut out = vec![Command::default(); n];
+        let mut records = Vec::new();
+        for _ in 0..steps {
+            let obs = Observation::new(&robots, Targets::PerRobot(&targets)).with_active(&active);
+            c.step(&obs, &mut out).expect("finite input");
+            for (i, (r, o)) in robots.iter_mut().zip(&out).enumerate() {
+                let gain = if i % 7 == 0 { 0.5 } else { 1.0 };
+                r.position += o.velocity * (params.period * gain);
+                r.heading += o.angular * params.period;
+            }
+            records.push(Record {
+                commands: out
+                    .iter()
+                    .flat_map(|o| {
+                        [bits(&o.velocity), bits(&o.requested), [o.forward.to_bits(), o.angular.to_bits()]]
+                    })
+                    .flatten()
+                    .collect(),
+                terms: c
+                    .force_terms()
+                    .iter()
+                    .flat_map(|t| {
+                        [[t.density.to_bits(), t.pressure.to_bits()], bits(&t.sph), bits(&t.repulsion)]
+                            .into_iter()
+                            .chain([bits(&t.position), bits(&t.obstacle)])
+                    })
+                    .flatten()
+                    .collect(),
+                points: c.collision_points().iter().flat_map(bits).collect(),
+                detections: c.detections(),
+            });
+        }
+        records
+    })
+}
+
+fn same_bits_at_every_thread_count(n: usize, steps: usize) {
+    let one = run(n, steps, 1);
+    assert!(one.last().is_some_and(|r| !r.points.is_empty()), "the swarm must hold collision points");
+    for threads in [2, 3] {
+        let many = run(n, steps, threads);
+        for (k, (a, b)) in one.iter().zip(&many).enumerate() {
+            assert!(a == b, "N = {n}, {threads} threads: step {k} differs from one thread");
+        }
+    }
+}
+
+#[test]
+fn hundred_robots_same_bits_at_one_two_and_three_threads() {
+    same_bits_at_every_thread_count(100, 8);
+}
+
+#[test]
+fn ten_thousand_robots_same_bits_at_one_two_and_three_threads() {
+    same_bits_at_every_thread_count(10_000, 4);
+}
+
+#[test]
+fn hundred_thousand_robots_same_bits_at_one_two_and_three_threads() {
+    same_bits_at_every_thread_count(100_000, 2);
+}
