@@ -10,7 +10,8 @@
 //!
 //! The SPH step runs on the widest instruction-set level the CPU has (`sph_core::isa::Isa`; every
 //! level gives the same numbers); `controller/sph-obs/grid-baseline` times the build target's
-//! own level beside it.
+//! own level beside it. `controller/sph-obs/grid-2-threads` runs the grid step in a rayon pool
+//! of two threads (sph-core's `parallel` feature; same numbers as one thread).
 //!
 //! Run: `cargo bench --bench controller` (add `-- --quick` for a fast look).
 
@@ -104,6 +105,19 @@ fn bench_sph(c: &mut Criterion) {
                 b.iter(|| step(&mut ctrl, &mut s, params.period))
             });
         }
+        if n >= 10_000 {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("a pool of two threads");
+            let mut s = swarm(n, spacing, 1);
+            let mut ctrl = sph_controller(n, NeighborSearch::Grid, &s);
+            pool.install(|| {
+                for _ in 0..3 {
+                    step(&mut ctrl, &mut s, params.period);
+                }
+            });
+            g.bench_function(BenchmarkId::new("grid-2-threads", n), |b| {
+                b.iter(|| pool.install(|| step(&mut ctrl, &mut s, params.period)))
+            });
+        }
     }
     g.finish();
 }
@@ -136,13 +150,13 @@ fn bench_named(c: &mut Criterion) {
 /// 200·N/250), the set-up in which the reference library was timed (docs/orca-notes.md
 /// §3: 0.045 ms at N = 100, 0.48 ms at 1,000, 4.5 ms at 10,000, one core). Each sample is one
 /// step from the state after 50 steps (preferred velocities updated every step, as the
-/// example does).
+/// example does); N = 100,000 has no reference figure of its own (docs/scale.md).
 fn bench_orca_circle(c: &mut Criterion) {
     let mut g = c.benchmark_group("orca/circle");
-    for &n in &[100usize, 1_000, 10_000] {
+    for &n in &[100usize, 1_000, 10_000, 100_000] {
         g.throughput(Throughput::Elements(n as u64));
         if n >= 10_000 {
-            g.sample_size(20);
+            g.sample_size(if n >= 100_000 { 10 } else { 20 });
         }
         let mut sim = circle_scenario(n);
         let goals: Vec<Vector> = (0..n).map(|i| -sim.position(i)).collect();

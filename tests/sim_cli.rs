@@ -102,3 +102,25 @@ fn bench_writes_rows() {
         assert_eq!(r["threads"], 1);
     }
 }
+
+#[test]
+fn bench_density_by_neighbours_and_threads() {
+    let j = tmp("sim-cli", "bench-neighbours.json");
+    for (k, want) in [("20", 20.0), ("rest", 218.2)] {
+        ok(bin()
+            .args(["bench", "--robots", "3000", "--threads", "2", "--neighbours", k, "--json"])
+            .arg(&j)
+            .output()
+            .unwrap());
+        let doc = json(&j);
+        let rows = doc["rows"].as_array().unwrap();
+        assert_eq!(rows.len(), 1);
+        assert_eq!(rows[0]["threads"], 2);
+        let got = rows[0]["neighbours"].as_f64().unwrap();
+        assert!((got - want).abs() < 0.1, "--neighbours {k}: {got}");
+    }
+    let out = bin().args(["bench", "--robots", "10", "--neighbours", "0"]).output().unwrap();
+    assert!(!out.status.success());
+    let msg = String::from_utf8_lossy(&out.stderr);
+    assert!(msg.contains("--neighbours") && msg.contains("`0`"), "{msg}");
+}

@@ -15,7 +15,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sph_core::registry::ControllerKind;
-use sph_sim::bench::{BenchRow, bench_step};
+use sph_sim::bench::{BenchRow, bench_step_at};
 use sph_sim::scenario::{BUILTIN_NAMES, TABLE_I_FIELDS};
 use sph_sim::{
     BatchJob, BatchOptions, BatchResults, Checkpoint, ControllerSpec, ProfileName, RobotProfile, Scenario,
@@ -136,15 +136,38 @@ pub struct BenchArgs {
     /// Swarm sizes.
     #[arg(long, value_delimiter = ',', default_value = "10,30,100,300,1000,3000,10000")]
     pub robots: Vec<usize>,
-    /// Threads of the pool the step runs in.
+    /// Threads of the pool the step runs in (the SPH step spreads over them).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// Density: the mean number of robots inside the kernel support, or `rest` for the SPH
+    /// rest spacing of 0.06 m (about 218).
+    #[arg(long, default_value = "20", value_parser = parse_neighbours)]
+    pub neighbours: Neighbours,
     /// Write rows as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
     /// Draw time against N (log axes) to this `.svg` or `.png`.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+}
+
+/// The density of `bench --neighbours`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Neighbours {
+    /// A mean count inside the kernel support.
+    Count(f64),
+    /// The SPH rest spacing ([`sph_sim::bench::PITCH`]).
+    Rest,
+}
+
+fn parse_neighbours(s: &str) -> Result<Neighbours, String> {
+    if s == "rest" {
+        return Ok(Neighbours::Rest);
+    }
+    match s.parse::<f64>() {
+        Ok(k) if k.is_finite() && k > 0.0 => Ok(Neighbours::Count(k)),
+        _ => Err(format!("expected a positive number of neighbours or `rest`, got `{s}`")),
+    }
 }
 
 pub(crate) fn parse_profile(s: &str) -> Result<ProfileName> {
@@ -539,12 +562,23 @@ pub fn run_scenarios(args: &ScenariosArgs) -> Result<()> {
 pub fn run_bench(args: &BenchArgs) -> Result<()> {
     let kinds = parse_controllers(&args.controller)?;
     let pool = pool(Some(args.threads))?;
+    let pitch = match args.neighbours {
+        Neighbours::Rest => sph_sim::bench::PITCH,
+        Neighbours::Count(k) => sph_sim::bench::pitch_for_neighbours(k)
+            .with_context(|| format!("--neighbours {k}: expected a positive number"))?,
+    };
+    let neighbours = sph_sim::bench::neighbours_at(pitch);
     let mut rows = Vec::new();
     // The SPH step runs on the widest instruction-set level this CPU has (same numbers on
     // every level); the figures depend on it, so it is printed and recorded.
     let isa = sph_core::isa::Isa::detect().name();
-    println!("SPH step instruction set: {isa}");
-    println!("{:<15}{:>8}{:>9}{:>16}", "controller", "robots", "threads", "median step");
+    println!(
+        "SPH step instruction set: {isa}; pitch {pitch:.4} m ({neighbours:.1} neighbours in the support)"
+    );
+    println!(
+        "{:<15}{:>9}{:>9}{:>16}{:>16}",
+        "controller", "robots", "threads", "median step", "peak B/robot"
+    );
     for k in kinds {
         let params = sph_core::registry::ControllerParams::defaults_for(k);
         let spec = ControllerSpec { kind: k, params };
@@ -554,14 +588,20 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
             }
             // A first timing decides how many repeats fit in about 0.5 s (5..=50; at most 5.5 s
             // of simulated motion, so the swarm's density stays put).
-            let probe = pool.install(|| bench_step(&spec, n, 2, 3))?;
+            let probe = pool.install(|| bench_step_at(&spec, n, pitch, 2, 3))?;
             let repeats = ((0.5 / probe.max(1e-7)) as usize).clamp(5, 50);
-            let median = pool.install(|| bench_step(&spec, n, 5, repeats))?;
-            println!("{:<15}{n:>8}{:>9}{:>13.3} ms", k.name(), args.threads, median * 1e3);
+            let before = peak_memory::reset();
+            let median = pool.install(|| bench_step_at(&spec, n, pitch, 5, repeats))?;
+            let per_robot =
+                before.and_then(|b| peak_memory::peak().map(|p| p.saturating_sub(b) as f64 / n as f64));
+            let mem = per_robot.map_or_else(|| "-".to_owned(), |b| format!("{b:.0}"));
+            println!("{:<15}{n:>9}{:>9}{:>13.3} ms{mem:>16}", k.name(), args.threads, median * 1e3);
             rows.push(BenchRow {
                 controller: k.name().to_owned(),
                 robots: n,
                 threads: args.threads,
+                neighbours: Some(neighbours),
+                peak_bytes_per_robot: per_robot,
                 median_step_s: median,
                 repeats,
             });
@@ -571,7 +611,7 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
     if let Some(p) = &args.json {
         let doc = serde_json::json!({
             "version": sph_sim::VERSION,
-            "config": {"density_pitch_m": sph_sim::bench::PITCH, "threads": args.threads, "isa": isa},
+            "config": {"density_pitch_m": pitch, "neighbours": neighbours, "threads": args.threads, "isa": isa},
             "rows": rows,
         });
         write_atomic(p, serde_json::to_string_pretty(&doc)?.as_bytes())?;
@@ -580,6 +620,29 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
         plot::write_scaling(p, &rows)?;
     }
     Ok(())
+}
+
+/// Peak resident memory of this process (Linux `/proc/self`; `None` elsewhere).
+mod peak_memory {
+    /// A `kB` field of `/proc/self/status`, in bytes.
+    fn status_bytes(key: &str) -> Option<u64> {
+        let s = std::fs::read_to_string("/proc/self/status").ok()?;
+        let line = s.lines().find(|l| l.starts_with(key))?;
+        let kb: u64 = line[key.len()..].trim().trim_end_matches("kB").trim().parse().ok()?;
+        Some(kb * 1024)
+    }
+
+    /// Reset the peak (`VmHWM`) to the current resident size and return that size, bytes.
+    pub fn reset() -> Option<u64> {
+        // Writing 5 to clear_refs resets VmHWM (Linux ≥ 4.0).
+        std::fs::write("/proc/self/clear_refs", "5").ok()?;
+        status_bytes("VmRSS:")
+    }
+
+    /// The peak resident size since the last [`reset`], bytes.
+    pub fn peak() -> Option<u64> {
+        status_bytes("VmHWM:")
+    }
 }
 
 #[cfg(test)]

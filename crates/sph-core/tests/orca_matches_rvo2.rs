@@ -304,7 +304,7 @@ fn obstacle_lines_near_vertices_match_rvo2() {
 #[test]
 #[ignore]
 fn timing_circle_step() {
-    for n in [100, 1_000, 10_000] {
+    for n in [100, 1_000, 10_000, 100_000] {
         let mut medians = Vec::new();
         for _run in 0..5 {
             let mut sim = circle_scenario(n);

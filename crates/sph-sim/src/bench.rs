@@ -8,6 +8,10 @@
 //! over one period (so the detector sees no tracking error and records no points), and
 //! neighbourhoods evolve as in a run.
 //! After `warmup` steps each of `repeats` steps is timed alone; the median is reported.
+//!
+//! [`bench_step_at`] sets the density by the mean number of robots inside the kernel support
+//! instead ([`pitch_for_neighbours`]; the criterion benchmark's 20 is the CLI's default); the
+//! jitter stays an eighth of the pitch.
 
 use std::time::Instant;
 
@@ -26,9 +30,17 @@ pub struct BenchRow {
     pub controller: String,
     /// Number of robots.
     pub robots: usize,
-    /// Threads of the rayon pool the step ran in (sph-core's controllers are single-threaded,
-    /// so this only matters for a controller that parallelises).
+    /// Threads of the rayon pool the step ran in (the SPH step uses them, from 2048 robots;
+    /// rvo and bound are single-threaded).
     pub threads: usize,
+    /// Mean number of robots inside the kernel support (absent in files written before the
+    /// option existed: the rest spacing, about 218).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neighbours: Option<f64>,
+    /// Peak resident memory of the run over the resident memory before it, bytes per robot
+    /// (Linux `VmHWM` after resetting it; absent where not measured).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub peak_bytes_per_robot: Option<f64>,
     /// Median time of one step, s.
     pub median_step_s: f64,
     /// Timed steps.
@@ -38,17 +50,42 @@ pub struct BenchRow {
 /// Lattice pitch of the benchmark swarm, m.
 pub const PITCH: Real = 0.06;
 
+/// The lattice pitch (m) that puts a mean of `neighbours` robots inside the SPH kernel's
+/// support of the default parameters (radius κh = 0.5 m): π(κh)²/pitch² = `neighbours`.
+/// 20 is the criterion benchmark's density; [`PITCH`] (the rest spacing) gives about 218.
+/// `None` unless `neighbours` is finite and positive.
+pub fn pitch_for_neighbours(neighbours: f64) -> Option<Real> {
+    if !(neighbours.is_finite() && neighbours > 0.0) {
+        return None;
+    }
+    let p = sph_core::sph::SphParams::default();
+    let support = (p.kappa * p.h) as f64;
+    Some((std::f64::consts::PI * support * support / neighbours).sqrt() as Real)
+}
+
+/// The mean number of robots inside the default kernel support at lattice `pitch` (m): the
+/// inverse of [`pitch_for_neighbours`].
+pub fn neighbours_at(pitch: Real) -> f64 {
+    let p = sph_core::sph::SphParams::default();
+    let support = (p.kappa * p.h) as f64;
+    std::f64::consts::PI * support * support / (pitch as f64 * pitch as f64)
+}
+
 /// The benchmark swarm of `n` robots (body centres and headings).
 pub fn swarm(n: usize, seed: u64) -> Vec<RobotObservation> {
+    swarm_at(n, seed, PITCH)
+}
+
+/// The benchmark swarm of `n` robots on a lattice of `pitch` (m), jittered by ±pitch/8.
+pub fn swarm_at(n: usize, seed: u64, pitch: Real) -> Vec<RobotObservation> {
     let side = (n as f64).sqrt().ceil() as usize;
     let mut rng = SplitMix64::new(seed);
+    // An eighth of the pitch: ±7.5 mm at the rest spacing (exactly, 0.06/8 being the f32 0.0075).
+    let jit = pitch / 8.0;
     (0..n)
         .map(|k| {
             let (i, j) = ((k % side) as Real, (k / side) as Real);
-            let p = Vector::new(
-                i * PITCH + rng.uniform(-0.0075, 0.0075),
-                j * PITCH + rng.uniform(-0.0075, 0.0075),
-            );
+            let p = Vector::new(i * pitch + rng.uniform(-jit, jit), j * pitch + rng.uniform(-jit, jit));
             RobotObservation::new(p, rng.uniform(-sph_core::math::PI, sph_core::math::PI))
         })
         .collect()
@@ -64,9 +101,24 @@ pub fn bench_step(
     warmup: usize,
     repeats: usize,
 ) -> Result<f64, SimError> {
+    bench_step_at(factory, n, PITCH, warmup, repeats)
+}
+
+/// [`bench_step`] on a lattice of `pitch` (m). The SPH step spreads over the current rayon
+/// pool (sph-core's `parallel` feature); so does nothing else.
+///
+/// # Errors
+/// The controller cannot be built or rejects the input.
+pub fn bench_step_at(
+    factory: &dyn ControllerFactory,
+    n: usize,
+    pitch: Real,
+    warmup: usize,
+    repeats: usize,
+) -> Result<f64, SimError> {
     let mut c = factory.build(n, 1)?;
-    let mut robots = swarm(n, 7);
-    let side = (n as f64).sqrt().ceil() as Real * PITCH;
+    let mut robots = swarm_at(n, 7, pitch);
+    let side = (n as f64).sqrt().ceil() as Real * pitch;
     let goal = Vector::new(side + 70.0, side + 70.0);
     let mut out = vec![Command::default(); n];
     let dt = c.period();
@@ -93,6 +145,16 @@ pub fn bench_step(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pitch_gives_the_neighbour_count_and_refuses_nonsense() {
+        let p = pitch_for_neighbours(20.0).unwrap() as f64;
+        assert!((std::f64::consts::PI * 0.25 / (p * p) - 20.0).abs() < 1e-3, "{p}");
+        assert!((neighbours_at(p as Real) - 20.0).abs() < 1e-3);
+        assert!(pitch_for_neighbours(0.0).is_none());
+        assert!(pitch_for_neighbours(f64::NAN).is_none());
+        assert_eq!(swarm_at(40, 3, PITCH), swarm(40, 3));
+    }
 
     #[test]
     fn swarm_keeps_its_spacing() {
