@@ -133,8 +133,8 @@ pub struct BenchArgs {
     /// Controllers (comma-separated; default sph-obs).
     #[arg(long, value_delimiter = ',', default_value = "sph-obs")]
     pub controller: Vec<String>,
-    /// Swarm sizes.
-    #[arg(long, value_delimiter = ',', default_value = "10,30,100,300,1000,3000,10000")]
+    /// Swarm sizes (up to 10⁶ robots: about 0.5 GB and a few seconds a size at 20 neighbours).
+    #[arg(long, value_delimiter = ',', default_value = "10,30,100,300,1000,3000,10000,100000,1000000")]
     pub robots: Vec<usize>,
     /// Threads of the pool the step runs in (the SPH step spreads over them).
     #[arg(long, default_value_t = 1)]
