@@ -154,6 +154,11 @@ fn bench_named(c: &mut Criterion) {
 fn bench_orca_circle(c: &mut Criterion) {
     let mut g = c.benchmark_group("orca/circle");
     for &n in &[100usize, 1_000, 10_000, 100_000] {
+        // `cargo test --benches` runs each benchmark once, unoptimised: 50 warm-up steps of
+        // 10⁵ agents would take minutes there.
+        if n > 10_000 && cfg!(debug_assertions) {
+            continue;
+        }
         g.throughput(Throughput::Elements(n as u64));
         if n >= 10_000 {
             g.sample_size(if n >= 100_000 { 10 } else { 20 });
