@@ -111,7 +111,25 @@ pub struct TrialRecord {
     /// Body centres every control cycle (`[cycle][robot]`), when requested.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trajectory: Option<Vec<Vec<[Real; 2]>>>,
+    /// Large swarms (at least [`GOAL_FRACTION_MIN_ROBOTS`] robots): the fraction of robots
+    /// whose body centre is in the goal disc, at the start and then every second of simulated
+    /// time (every [`GOAL_FRACTION_EVERY`] control cycles). Empty for smaller swarms.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub goal_fraction: Vec<f32>,
+    /// Large swarms: the first time at least 95 % of the robots were in the goal disc
+    /// (whatever their speed), s; absent for smaller swarms and if it never happened.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_to_95_percent_in_goal_s: Option<f64>,
 }
+
+/// Fewest robots for which a trial records [`TrialRecord::goal_fraction`] and
+/// [`TrialRecord::time_to_95_percent_in_goal_s`]: the large-swarm success measures, left out
+/// of the paper-sized fields (≤ 30 robots) so that their records stay as they were.
+pub const GOAL_FRACTION_MIN_ROBOTS: usize = 100;
+
+/// Control cycles between two entries of [`TrialRecord::goal_fraction`]: 10 (1 s at the
+/// 0.1 s period), fine enough for a fraction-against-time plot of a 100 s trial.
+pub const GOAL_FRACTION_EVERY: u64 = 10;
 
 /// The window of [`TrialRecord::centroid_drift_final_m`], s: 10 s, a tenth of the paper's
 /// time limit, long enough that a swarm which is only slow (0.005 m/s) still moves 5 cm.
@@ -263,6 +281,10 @@ pub struct Trial<C: Controller> {
     start: ([Real; 2], [Real; 2]),
     max_departure: f64,
     first_all_in: Option<f64>,
+    /// [`TrialRecord::goal_fraction`] so far.
+    goal_fraction: Vec<f32>,
+    /// [`TrialRecord::time_to_95_percent_in_goal_s`].
+    first_95_in: Option<f64>,
     last_max_speed: Real,
     /// The centroid at the last measurements, at most `drift_cycles + 1` of them.
     centroids: std::collections::VecDeque<Vector>,
@@ -334,6 +356,8 @@ impl<C: Controller> Trial<C> {
             start: (scenario.start.min, scenario.start.max),
             max_departure: 0.0,
             first_all_in: None,
+            goal_fraction: Vec::new(),
+            first_95_in: None,
             last_max_speed: 0.0,
             centroids: std::collections::VecDeque::new(),
             drift_cycles: (DRIFT_WINDOW_S / period as f64).round().max(1.0) as usize,
@@ -353,6 +377,7 @@ impl<C: Controller> Trial<C> {
     fn measure(&mut self) {
         let n = self.obs.len();
         let mut all_in = true;
+        let mut in_goal = 0usize;
         let mut max_speed: Real = 0.0;
         for i in 0..n {
             let (p, h) = self.world.pose(i);
@@ -370,7 +395,9 @@ impl<C: Controller> Trial<C> {
             if self.cycle > 0 {
                 max_speed = max_speed.max(self.metrics.step(i, self.prev[i], p, self.period));
             }
-            all_in &= self.goal.contains(p);
+            let inside = self.goal.contains(p);
+            all_in &= inside;
+            in_goal += inside as usize;
             self.prev[i] = p;
             self.headings[i] = h;
             let mut m = p;
@@ -403,6 +430,15 @@ impl<C: Controller> Trial<C> {
         self.last_max_speed = max_speed;
         if all_in && self.first_all_in.is_none() {
             self.first_all_in = Some(self.time());
+        }
+        if n >= GOAL_FRACTION_MIN_ROBOTS {
+            let fraction = in_goal as f64 / n as f64;
+            if self.cycle.is_multiple_of(GOAL_FRACTION_EVERY) {
+                self.goal_fraction.push(fraction as f32);
+            }
+            if fraction >= 0.95 && self.first_95_in.is_none() {
+                self.first_95_in = Some(self.time());
+            }
         }
         if self.goal.passes(self.cycle, all_in, max_speed) {
             self.time_to_goal = Some(self.time());
@@ -614,6 +650,8 @@ impl<C: Controller> Trial<C> {
                 .reduce(f64::max)
                 .unwrap_or(0.0),
             first_all_in_goal_s: self.first_all_in,
+            goal_fraction: self.goal_fraction.clone(),
+            time_to_95_percent_in_goal_s: self.first_95_in,
             final_max_speed_mps: self.last_max_speed as f64,
             centroid_drift_final_m: match (self.centroids.front(), self.centroids.back()) {
                 (Some(a), Some(b)) => (b - a).norm() as f64,
@@ -671,7 +709,7 @@ pub struct TrialMeasurements {
 }
 
 /// The end-state fields of a [`TrialRecord`] (see there), measured by the simulator only.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct EndState {
     /// [`TrialRecord::max_centroid_departure_m`].
     pub max_centroid_departure_m: f64,
@@ -681,6 +719,10 @@ pub struct EndState {
     pub max_goal_excess_final_m: f64,
     /// [`TrialRecord::first_all_in_goal_s`].
     pub first_all_in_goal_s: Option<f64>,
+    /// [`TrialRecord::goal_fraction`].
+    pub goal_fraction: Vec<f32>,
+    /// [`TrialRecord::time_to_95_percent_in_goal_s`].
+    pub time_to_95_percent_in_goal_s: Option<f64>,
     /// [`TrialRecord::final_max_speed_mps`].
     pub final_max_speed_mps: f64,
     /// [`TrialRecord::centroid_drift_final_m`].
@@ -715,6 +757,8 @@ impl TrialRecord {
             final_max_speed_mps: end.final_max_speed_mps,
             centroid_drift_final_m: end.centroid_drift_final_m,
             trajectory: m.trajectory,
+            goal_fraction: end.goal_fraction,
+            time_to_95_percent_in_goal_s: end.time_to_95_percent_in_goal_s,
         }
     }
 }
