@@ -13,6 +13,7 @@
 mod cli {
     pub mod fields;
     pub mod plot;
+    pub mod progress;
     pub mod sim;
     pub mod suite;
     pub mod toio;

@@ -154,3 +154,29 @@ fn toio_decode_keeps_an_out_of_range_pitch_and_warns() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("warning: pitch = 91 is outside the documented range"), "{err}");
 }
+
+/// A long trial shows that it runs before it ends: off a terminal a line on stderr every
+/// `SPH_SWARM_PROGRESS_SECS` seconds counts the simulated control cycles.
+#[test]
+fn a_long_trial_reports_its_progress_before_it_ends() {
+    let p = tmp("cli-errors", "walled.toml");
+    // A wall across the whole field: the goal cannot be reached, the trial runs to its limit.
+    std::fs::write(
+        &p,
+        "name = \"walled\"\ntime_limit = 1000.0\nfield = { width = 0.9, height = 0.9 }\n\
+         start = { min = [0.05, 0.35], max = [0.25, 0.55] }\ngoal = { point = [0.75, 0.45] }\n\
+         [[obstacles]]\ntype = \"box\"\ncentre = [0.5, 0.45]\nsize = [0.02, 0.9]\n",
+    )
+    .unwrap();
+    let out = bin()
+        .args(["run", "--scenario", p.to_str().unwrap(), "--controller", "bound", "--trials", "1"])
+        .env("SPH_SWARM_PROGRESS_SECS", "1")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    let line =
+        err.lines().find(|l| l.contains("control cycles simulated")).unwrap_or_else(|| panic!("{err}"));
+    assert!(line.starts_with("run: 0 of 1 trials done, "), "{line}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("0/1"), "the trial fails at its limit");
+}

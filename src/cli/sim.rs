@@ -7,22 +7,21 @@
 //! from it without redoing finished trials. Progress bars go to stderr, only on a terminal.
 
 use core::fmt::Write as _;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sph_core::registry::ControllerKind;
 use sph_sim::bench::{BenchRow, bench_step_at};
 use sph_sim::scenario::{BUILTIN_NAMES, TABLE_I_FIELDS};
 use sph_sim::{
     BatchJob, BatchOptions, BatchResults, Checkpoint, ControllerSpec, ProfileName, RobotProfile, Scenario,
-    TableRow, TrialOptions, paper, run_batch, run_trial, write_atomic,
+    TableRow, TrialOptions, paper, run_batch_observed, run_trial, write_atomic,
 };
 
 use super::plot;
+use super::progress::BatchProgress;
 
 /// Options shared by `table` and `run`: the robot model and physics overrides.
 #[derive(Debug, Clone, Args)]
@@ -325,22 +324,6 @@ fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     b.build().context("starting the thread pool")
 }
 
-fn progress(total: usize, what: &str) -> ProgressBar {
-    let target = if std::io::stderr().is_terminal() {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    };
-    let bar = ProgressBar::with_draw_target(Some(total as u64), target);
-    if let Ok(style) =
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} trials, {elapsed} elapsed, ETA {eta}")
-    {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_message(what.to_owned());
-    bar
-}
-
 /// The jobs of a batch command (`table`, `run`, `suite`): (name, scenario, controller) per
 /// job, the profile, the trials per job and the base seed.
 pub(crate) struct Plan {
@@ -400,16 +383,16 @@ impl Plan {
         }
         FINISHED.store(0, std::sync::atomic::Ordering::SeqCst);
         on_interrupt(cp.as_ref().map(|c| c.path.clone()), total);
-        let bar = progress(total, command);
-        // A long trial advances the bar only when it ends: tick so the elapsed time shows.
-        bar.enable_steady_tick(std::time::Duration::from_secs(1));
+        let bar = BatchProgress::new(total, command);
         let t0 = Instant::now();
         let tick = || {
             FINISHED.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-            bar.inc(1);
+            bar.trial();
         };
-        let rows = pool(threads)?.install(|| run_batch(&jobs, &opts, config, cp.as_ref(), &tick))?;
-        bar.finish_and_clear();
+        let cycle = || bar.cycle();
+        let rows = pool(threads)?
+            .install(|| run_batch_observed(&jobs, &opts, config, cp.as_ref(), &tick, &cycle))?;
+        bar.finish();
         Ok((rows, t0.elapsed().as_secs_f64()))
     }
 

@@ -27,7 +27,7 @@ use crate::controllers::ControllerFactory;
 use crate::error::SimError;
 use crate::profile::RobotProfile;
 use crate::scenario::Scenario;
-use crate::trial::{TrialOptions, TrialRecord, run_trial};
+use crate::trial::{Trial, TrialOptions, TrialRecord};
 
 /// One (scenario, controller) cell of a batch: what [`run_batch`] runs `trials` times.
 #[doc(alias = "Job")]
@@ -269,6 +269,22 @@ pub fn run_batch(
     checkpoint: Option<&Checkpoint>,
     on_trial: &(dyn Fn() + Sync),
 ) -> Result<Vec<TableRow>, SimError> {
+    run_batch_observed(jobs, opts, config, checkpoint, on_trial, &|| {})
+}
+
+/// [`run_batch`], also calling `on_cycle` after every control cycle of every trial (from the
+/// threads that run them), so that a long trial can show its progress before it ends.
+///
+/// # Errors
+/// As [`run_batch`].
+pub fn run_batch_observed(
+    jobs: &[BatchJob<'_>],
+    opts: &BatchOptions,
+    config: &serde_json::Value,
+    checkpoint: Option<&Checkpoint>,
+    on_trial: &(dyn Fn() + Sync),
+    on_cycle: &(dyn Fn() + Sync),
+) -> Result<Vec<TableRow>, SimError> {
     let total = jobs.len().checked_mul(opts.trials).filter(|&t| t <= crate::limits::MAX_TRIALS);
     let Some(total) = total else {
         return Err(SimError::Limit(format!(
@@ -314,11 +330,14 @@ pub fn run_batch(
             let job = &jobs[j];
             let seed = opts.base_seed.wrapping_add(k as u64);
             let mut controller = job.controller.build(job.scenario.robots.count, seed)?;
-            let record = run_trial(
-                &job.scenario,
-                controller.as_mut(),
-                &TrialOptions { profile: opts.profile, seed, record_trajectory: opts.record_trajectory },
-            )?;
+            let topts =
+                TrialOptions { profile: opts.profile, seed, record_trajectory: opts.record_trajectory };
+            // As `run_trial`, one cycle at a time.
+            let mut trial = Trial::new(&job.scenario, controller.as_mut(), &topts)?;
+            while !trial.step().is_finished() {
+                on_cycle();
+            }
+            let record = trial.finish();
             if let (Some(w), Some(cp)) = (&writer, checkpoint) {
                 let line = serde_json::to_string(&Line { job: j, trial: k, record: record.clone() })?;
                 let mut f = w.lock().map_err(|_| SimError::Checkpoint {

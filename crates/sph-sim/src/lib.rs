@@ -66,7 +66,7 @@ pub mod world;
 
 pub use batch::{
     BatchJob, BatchOptions, BatchResults, Checkpoint, CheckpointSummary, TableRow, checkpoint_config,
-    inspect_checkpoint, run_batch, write_atomic,
+    inspect_checkpoint, run_batch, run_batch_observed, write_atomic,
 };
 pub use controllers::{ControllerFactory, ControllerSpec, DetectorTolerance};
 pub use error::SimError;
