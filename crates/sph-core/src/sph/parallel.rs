@@ -19,13 +19,14 @@ use rayon::prelude::*;
 
 use crate::controller::{Command, Observation, Targets};
 use crate::grid::CellGrid;
-use crate::isa::{COMPACT_SLACK, Candidates, Job, Level};
+use crate::isa::{Candidates, Job, Level};
 use crate::kernel::{Kernel, fast_exp_neg};
 use crate::math::{Real, Vector, sqrt};
 
 use super::controller::{ForceTerms, SphController};
 use super::obstacle::{LANES, point_acts, point_factor};
 use super::options::NeighborSearch;
+use super::passes::compact_row;
 use super::scratch::{MASS_OVER_DENSITY, POS_X, POS_Y, STRESS_XX, STRESS_XY, STRESS_YY, Slot, VEL_X, VEL_Y};
 use super::step::{RobotDetect, convert_one};
 
@@ -110,24 +111,8 @@ impl Job for BuildJob<'_> {
         for a in ch.lo..ch.hi {
             ch.start[a - ch.lo] = used as u32;
             let ranges = ctx.grid.half_shell_ranges(a as u32);
-            let total: usize = ranges.iter().map(|&(lo, hi)| hi.saturating_sub(lo) as usize).sum();
-            let room = total + COMPACT_SLACK;
-            if ch.nbr.len() < used + room {
-                let want = (used + room).max(2 * ch.nbr.len());
-                ch.nbr.resize(want, 0);
-                ch.kernel.resize(want, 0.0);
-            }
-            let (oj, ow) = (&mut ch.nbr[used..used + room], &mut ch.kernel[used..used + room]);
-            let mut kept = 0usize;
             let c = Candidates { a: [ctx.px[a], ctx.py[a]], px: ctx.px, py: ctx.py, cutoff2: k.cutoff2 };
-            for (lo, hi) in ranges {
-                let (lo, hi) = (lo as usize, hi as usize);
-                if lo >= hi {
-                    continue;
-                }
-                kept += level.compact(&c, lo, hi, &mut oj[kept..], &mut ow[kept..]);
-            }
-            used += kept;
+            used += compact_row(level, &c, ranges, &mut ch.nbr, &mut ch.kernel, used);
         }
         ch.start[rows] = used as u32;
         let (alpha, c) = (k.alpha, -k.inv_h2);

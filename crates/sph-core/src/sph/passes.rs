@@ -2,6 +2,8 @@
 //! (eq. 2, and the pair list), pressure and stress (eq. 4–5), and the forces f_sph and f_rep
 //! (eq. 3, 6).
 
+use alloc::vec::Vec;
+
 use crate::isa::{COMPACT_SLACK, Candidates, Level};
 use crate::kernel::fast_exp_neg;
 use crate::math::{Real, Vector};
@@ -52,26 +54,8 @@ impl SphController {
                 NeighborSearch::Grid => self.grid.half_shell_ranges(a as u32),
                 NeighborSearch::AllPairs => [(a as u32 + 1, count as u32), (0, 0)],
             };
-            // The candidates, and the room a vector compaction stores beyond them.
-            let total: usize = ranges.iter().map(|&(lo, hi)| hi.saturating_sub(lo) as usize).sum();
-            let room = total + COMPACT_SLACK;
-            if s.pair_neighbour.len() < used + room {
-                let want = (used + room).max(2 * s.pair_neighbour.len());
-                s.pair_neighbour.resize(want, 0);
-                s.pair_kernel.resize(want, 0.0);
-            }
-            // Local slices of exactly that: no reloads, one bounds check.
-            let (oj, ow) = (&mut s.pair_neighbour[used..used + room], &mut s.pair_kernel[used..used + room]);
-            let mut kept = 0usize;
             let c = Candidates { a: [pa.x, pa.y], px: &s.pos_x, py: &s.pos_y, cutoff2: k.cutoff2 };
-            for (lo, hi) in ranges {
-                let (lo, hi) = (lo as usize, hi as usize);
-                if lo >= hi {
-                    continue;
-                }
-                kept += level.compact(&c, lo, hi, &mut oj[kept..], &mut ow[kept..]);
-            }
-            used += kept;
+            used += compact_row(level, &c, ranges, &mut s.pair_neighbour, &mut s.pair_kernel, used);
         }
         s.pair_start[count] = used as u32;
         // W from r², in place, and the repulsion factor W/max(r², r_min²), once per pair
@@ -213,4 +197,38 @@ impl SphController {
             }
         }
     }
+}
+
+/// Append the neighbours within the cut-off of one slot's candidate `ranges` to `nbr` and
+/// `kernel` (r² for now) at `used`; returns how many were kept. Both buffers grow by doubling
+/// to hold the candidates plus the [`COMPACT_SLACK`] a vector compaction writes beyond what it
+/// keeps. Shared by the serial pass and the parallel step's chunks, so both keep the same
+/// neighbours in the same order.
+#[inline(always)]
+pub(super) fn compact_row<L: Level>(
+    level: L,
+    c: &Candidates<'_>,
+    ranges: [(u32, u32); 2],
+    nbr: &mut Vec<u32>,
+    kernel: &mut Vec<Real>,
+    used: usize,
+) -> usize {
+    let total: usize = ranges.iter().map(|&(lo, hi)| hi.saturating_sub(lo) as usize).sum();
+    let room = total + COMPACT_SLACK;
+    if nbr.len() < used + room {
+        let want = (used + room).max(2 * nbr.len());
+        nbr.resize(want, 0);
+        kernel.resize(want, 0.0);
+    }
+    // Local slices of exactly that: no reloads, one bounds check.
+    let (oj, ow) = (&mut nbr[used..used + room], &mut kernel[used..used + room]);
+    let mut kept = 0usize;
+    for (lo, hi) in ranges {
+        let (lo, hi) = (lo as usize, hi as usize);
+        if lo >= hi {
+            continue;
+        }
+        kept += level.compact(c, lo, hi, &mut oj[kept..], &mut ow[kept..]);
+    }
+    kept
 }
