@@ -23,10 +23,9 @@ fn bits(v: &Vector) -> [u32; 2] {
 /// `steps` cycles of `n` robots at about 20 neighbours per kernel support, in a pool of
 /// `threads` threads; robots whose index is a multiple of 7 move at half their command (so the
 /// detector fires) and every 50th is left out.
-fn run(n: usize, steps: usize, threads: usize) -> Vec<Record> {
+fn run(n: usize, steps: usize, threads: usize, params: SphParams) -> Vec<Record> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
     pool.install(|| {
-        let params = SphParams::default();
         let spacing = (sph_core::math::PI * (params.kappa * params.h).powi(2) / 20.0).sqrt();
         let side = (n as f64).sqrt().ceil() as usize;
         let mut rng = SplitMix64::new(5);
@@ -72,7 +71,7 @@ fn run(n: usize, steps: usize, threads: usize) -> Vec<Record> {
                     .flat_map(|t| {
                         [[t.density.to_bits(), t.pressure.to_bits()], bits(&t.sph), bits(&t.repulsion)]
                             .into_iter()
-                            .chain([bits(&t.position), bits(&t.obstacle)])
+                            .chain([bits(&t.position), bits(&t.obstacle), bits(&t.circulation)])
                     })
                     .flatten()
                     .collect(),
@@ -85,10 +84,14 @@ fn run(n: usize, steps: usize, threads: usize) -> Vec<Record> {
 }
 
 fn same_bits_at_every_thread_count(n: usize, steps: usize) {
-    let one = run(n, steps, 1);
+    same_bits_with(n, steps, SphParams::default());
+}
+
+fn same_bits_with(n: usize, steps: usize, params: SphParams) {
+    let one = run(n, steps, 1, params);
     assert!(one.last().is_some_and(|r| !r.points.is_empty()), "the swarm must hold collision points");
     for threads in [2, 3] {
-        let many = run(n, steps, threads);
+        let many = run(n, steps, threads, params);
         for (k, (a, b)) in one.iter().zip(&many).enumerate() {
             assert!(a == b, "N = {n}, {threads} threads: step {k} differs from one thread");
         }
@@ -108,4 +111,17 @@ fn ten_thousand_robots_same_bits_at_one_two_and_three_threads() {
 #[test]
 fn hundred_thousand_robots_same_bits_at_one_two_and_three_threads() {
     same_bits_at_every_thread_count(100_000, 2);
+}
+
+#[test]
+fn circulation_same_bits_at_one_two_and_three_threads() {
+    // The circulation state is updated per robot in the parallel observe as in the serial one.
+    let params =
+        SphParams { circulation: Some(sph_core::sph::CirculationParams::default()), ..SphParams::default() };
+    let one = run(10_000, 4, 1, params);
+    assert!(
+        one.last().is_some_and(|r| r.terms.chunks(12).any(|t| t[10] != 0 || t[11] != 0)),
+        "some robot must be circulating"
+    );
+    same_bits_with(10_000, 4, params);
 }

@@ -31,12 +31,14 @@ pub struct ForceTerms {
     pub position: Vector,
     /// f_obs (eq. 13), m/s².
     pub obstacle: Vector,
+    /// The circulation term ([`super::CirculationParams`]), m/s²; zero without it.
+    pub circulation: Vector,
 }
 
 impl ForceTerms {
     /// The total acceleration (eq. 14).
     pub fn total(&self) -> Vector {
-        self.sph + self.repulsion + self.position + self.obstacle
+        self.sph + self.repulsion + self.position + self.obstacle + self.circulation
     }
 }
 
@@ -83,6 +85,9 @@ pub struct SphController {
     pub(super) observed_velocity: Vec<Vector>,
     /// Detections of this step per robot: bit flags `HIT_*`.
     pub(super) hits: Vec<u8>,
+    /// Circulation state of each robot: handedness (+1 clockwise, −1 counter-clockwise, 0 not
+    /// engaged) and the cycles since its f_obs last opposed the goal.
+    pub(super) circulation: Vec<(i8, u32)>,
     /// Number of detections so far.
     pub(super) detections: u64,
     /// Per-step arrays in slot order.
@@ -125,6 +130,7 @@ impl SphController {
             heading_sin_cos: Vec::new(),
             observed_velocity: Vec::new(),
             hits: Vec::new(),
+            circulation: Vec::new(),
             detections: 0,
             scratch: Scratch::default(),
             terms: Vec::new(),
@@ -247,6 +253,8 @@ impl Controller for SphController {
         self.observed_velocity.resize(n, Vector::zeros());
         self.hits.clear();
         self.hits.resize(n, 0);
+        self.circulation.clear();
+        self.circulation.resize(n, (0, 0));
         self.terms.clear();
         self.terms.resize(n, ForceTerms::default());
         self.memory.clear();

@@ -28,7 +28,7 @@ use super::obstacle::{LANES, point_acts, point_factor};
 use super::options::NeighborSearch;
 use super::passes::compact_row;
 use super::scratch::{MASS_OVER_DENSITY, POS_X, POS_Y, STRESS_XX, STRESS_XY, STRESS_YY, Slot, VEL_X, VEL_Y};
-use super::step::{RobotDetect, convert_one};
+use super::step::{RobotDetect, convert_one, engage};
 
 /// Fewest robots for which the step runs in parallel: below, spreading costs more than it
 /// saves.
@@ -230,6 +230,12 @@ impl SphController {
                     terms[i].obstacle,
                 )
             });
+        if let Some(c) = p.circulation {
+            let (centres, terms, hits) = (&self.centres, &self.terms, &self.hits);
+            self.circulation.par_iter_mut().enumerate().with_min_len(ROBOTS_PER_TASK).for_each(|(i, st)| {
+                engage(&c, st, terms[i].obstacle, obs.targets.get(i) - centres[i], hits[i] != 0);
+            });
+        }
     }
 
     /// `sort_into_slots` (grid search): the serial counting sort, then the gathers in

@@ -11,6 +11,56 @@ use crate::math::Real;
 
 use super::options::{NeighborSearch, SphOptions};
 
+/// Extension: a tangential term that makes a robot follow the obstacles it has inferred.
+///
+/// **What.** While a robot is *engaged* it gets `f_circ = β · max(0, −f̂_obs·ĝ) · R_s(f_obs)`,
+/// where ĝ is the unit vector to its target and R_s the quarter turn of its handedness s
+/// (clockwise for s = +1). A robot engages on a cycle whose f_obs opposes its goal pull
+/// (f_obs·ĝ < 0), and takes its handedness then: clockwise, or with `choose_side` the turn
+/// whose tangent leans towards the target. It keeps it until f_obs has not opposed the goal for
+/// `release` cycles.
+///
+/// **Why.** Where the points' repulsion opposes the goal pull (in front of a wall, at the back
+/// of a pocket) the two balance and the robot hovers in a local minimum; a tangential push
+/// makes it slide along the inferred wall, round the wall's end or out of the pocket's mouth,
+/// as a wall-following robot does. Keeping the handedness is what takes a robot out of a
+/// pocket: on the inside of a pocket's arm, the tangent that leans towards the target leads
+/// back in.
+///
+/// Off by default ([`SphParams::circulation`] `None`): it shortens the paper's fields (the
+/// Pocket maze to a third of the time) but loses successes on the generated fields, where
+/// circulating crowds keep recording points (`docs/extensions.md` §5.3, measured there).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct CirculationParams {
+    /// Gain β, dimensionless (the tangent's magnitude as a fraction of ‖f_obs‖ when f_obs
+    /// opposes the goal head-on). Default 1.
+    pub gain: Real,
+    /// Take the handedness that leans towards the target when a robot engages (`true`), or
+    /// clockwise for every robot (`false`). Default true.
+    pub choose_side: bool,
+    /// Cycles without an opposing f_obs after which a robot releases its handedness. Default
+    /// 10 (1 s at Δt = 0.1 s).
+    pub release: u32,
+    /// Engage only on a cycle in which the robot itself records a point (it met the obstacle,
+    /// or hovers), not merely because points nearby oppose its goal. Default false.
+    pub on_detection: bool,
+}
+
+impl Default for CirculationParams {
+    fn default() -> Self {
+        CirculationParams { gain: 1.0, choose_side: true, release: 10, on_detection: false }
+    }
+}
+
+impl CirculationParams {
+    /// Reject non-finite or out-of-range values, naming the field.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        check("circulation.gain", self.gain, self.gain >= 0.0, ">= 0")
+    }
+}
+
 /// Parameters of the SPH controller. Units are SI with the particle mass `m` as the mass unit
 /// (in 2-D, ρ is then in m⁻²; only μ/m matters for the dynamics, so `m = 1` is a free choice).
 ///
@@ -86,6 +136,9 @@ pub struct SphParams {
     /// and in its Table I ablation). `None` (the paper): every point has full weight. Typical
     /// 0.02–0.1; default 0.05 (about a cap diameter).
     pub goal_horizon: Option<Real>,
+    /// Extension (not in the paper): circulation round the inferred obstacles, see
+    /// [`CirculationParams`]. `None` (the paper): no tangential term.
+    pub circulation: Option<CirculationParams>,
     /// Regulariser of the 1/r of eq. 6, m: r ← max(r, r_min). Default 0.001 (docs/paper-notes.md §6
     /// item 7).
     pub r_min_rep: Real,
@@ -125,6 +178,7 @@ impl Default for SphParams {
             h_obs: None,
             max_obs_accel: None,
             goal_horizon: Some(0.05),
+            circulation: None,
             r_min_rep: 0.001,
             r_min_obs: 0.005,
             robot_radius: crate::kinematics::TOIO_CAP_RADIUS,
@@ -151,6 +205,7 @@ impl SphParams {
             h_obs: None,
             max_obs_accel: None,
             goal_horizon: None,
+            circulation: None,
             detector: DetectorParams::default(),
             memory: MemoryParams::default(),
             options: SphOptions::default(),
@@ -188,6 +243,9 @@ impl SphParams {
         }
         if let Some(d) = self.goal_horizon {
             check("goal_horizon", d, d > 0.0, "> 0 m")?;
+        }
+        if let Some(c) = &self.circulation {
+            c.validate()?;
         }
         if let Some(r) = self.repulsion_density {
             check("repulsion_density", r, r > 0.0, "> 0 m^-2")?;

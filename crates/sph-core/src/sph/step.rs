@@ -8,6 +8,7 @@ use crate::math::{Real, Vector, clamp_norm, sqrt};
 
 use super::controller::{ForceTerms, SphController};
 use super::options::{Damping, NeighborSearch};
+use super::params::CirculationParams;
 use super::scratch::{POS_X, POS_Y, VEL_X, VEL_Y};
 
 /// `hits` flag: the tracking-gap detector (eq. 12) fired.
@@ -135,6 +136,12 @@ impl SphController {
             };
             r.update(&p, obs.is_active(i), self.centres[i], self.goal_distance[i], self.terms[i].obstacle);
         }
+        if let Some(c) = p.circulation {
+            for i in 0..n {
+                let to_goal = obs.targets.get(i) - self.centres[i];
+                engage(&c, &mut self.circulation[i], self.terms[i].obstacle, to_goal, self.hits[i] != 0);
+            }
+        }
     }
 
     /// Sort the active robots into cell order and fill the slot arrays; returns their count.
@@ -257,6 +264,14 @@ impl SphController {
             } else {
                 Vector::zeros()
             },
+            circulation: Vector::zeros(),
+        };
+        let terms = match p.circulation {
+            Some(c) => ForceTerms {
+                circulation: circulation(&c, self.circulation[i].0, terms.obstacle, obs.targets.get(i) - q),
+                ..terms
+            },
+            None => terms,
         };
         let mut v = v_old + terms.total() * dt;
         if p.options.saturate {
@@ -281,6 +296,43 @@ impl SphController {
             *out_i = convert_one(&p, sn, cs, v, det);
         }
     }
+}
+
+/// Update one robot's circulation state `(handedness, cycles since opposed)` from the f_obs
+/// of the last cycle ([`super::CirculationParams`]).
+#[inline(always)]
+pub(super) fn engage(c: &CirculationParams, state: &mut (i8, u32), f: Vector, to_goal: Vector, hit: bool) {
+    if f.dot(&to_goal) < 0.0 {
+        if state.0 == 0 {
+            if c.on_detection && !hit {
+                return;
+            }
+            // Clockwise tangent (f.y, −f.x): keep it if it leans towards the target.
+            let cw_leans = f.y * to_goal.x - f.x * to_goal.y >= 0.0;
+            state.0 = if !c.choose_side || cw_leans { 1 } else { -1 };
+        }
+        state.1 = 0;
+    } else if state.0 != 0 {
+        state.1 += 1;
+        if state.1 >= c.release {
+            *state = (0, 0);
+        }
+    }
+}
+
+/// The circulation term of a robot of handedness `s` with obstacle term `f`:
+/// `β · max(0, −f̂·ĝ) · R_s(f)`.
+#[inline(always)]
+pub(super) fn circulation(c: &CirculationParams, s: i8, f: Vector, to_goal: Vector) -> Vector {
+    let (nf, ng) = (sqrt(f.norm_squared()), sqrt(to_goal.norm_squared()));
+    if s == 0 || nf < 1e-9 || ng < 1e-9 {
+        return Vector::zeros();
+    }
+    let opposing = -f.dot(&to_goal) / (nf * ng);
+    if opposing <= 0.0 {
+        return Vector::zeros();
+    }
+    Vector::new(f.y, -f.x) * (c.gain * opposing * Real::from(s))
 }
 
 /// One robot's command from its velocity state `v` and heading (sin θ, cos θ), and the
