@@ -85,8 +85,9 @@ pub struct SphController {
     pub(super) observed_velocity: Vec<Vector>,
     /// Detections of this step per robot: bit flags `HIT_*`.
     pub(super) hits: Vec<u8>,
-    /// Circulation state of each robot ([`super::CirculationParams`]).
-    pub(super) circulation: Vec<super::step::CirculationState>,
+    /// Circulation state of each robot: handedness (+1 clockwise, −1 counter-clockwise, 0 not
+    /// engaged) and the cycles since its f_obs last opposed the goal.
+    pub(super) circulation: Vec<(i8, u32)>,
     /// Number of detections so far.
     pub(super) detections: u64,
     /// Per-step arrays in slot order.
@@ -253,7 +254,7 @@ impl Controller for SphController {
         self.hits.clear();
         self.hits.resize(n, 0);
         self.circulation.clear();
-        self.circulation.resize(n, Default::default());
+        self.circulation.resize(n, (0, 0));
         self.terms.clear();
         self.terms.resize(n, ForceTerms::default());
         self.memory.clear();

@@ -46,24 +46,11 @@ pub struct CirculationParams {
     /// Engage only on a cycle in which the robot itself records a point (it met the obstacle,
     /// or hovers), not merely because points nearby oppose its goal. Default false.
     pub on_detection: bool,
-    /// Engage only a robot whose goal distance has not fallen by 0.02 m for this many cycles
-    /// (it is stuck, not merely passing points). 0: engage at once. Default 0.
-    pub stuck_cycles: u32,
-    /// Bug-2-like leave rule, m: release the handedness once the goal distance is this much
-    /// below its value at engagement (the robot got round). `None`: no such release.
-    pub leave_margin: Option<Real>,
 }
 
 impl Default for CirculationParams {
     fn default() -> Self {
-        CirculationParams {
-            gain: 1.0,
-            choose_side: true,
-            release: 10,
-            on_detection: false,
-            stuck_cycles: 0,
-            leave_margin: None,
-        }
+        CirculationParams { gain: 1.0, choose_side: true, release: 10, on_detection: false }
     }
 }
 

@@ -268,12 +268,7 @@ impl SphController {
         };
         let terms = match p.circulation {
             Some(c) => ForceTerms {
-                circulation: circulation(
-                    &c,
-                    self.circulation[i].handedness,
-                    terms.obstacle,
-                    obs.targets.get(i) - q,
-                ),
+                circulation: circulation(&c, self.circulation[i].0, terms.obstacle, obs.targets.get(i) - q),
                 ..terms
             },
             None => terms,
@@ -303,65 +298,24 @@ impl SphController {
     }
 }
 
-/// One robot's circulation state ([`super::CirculationParams`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct CirculationState {
-    /// +1 clockwise, −1 counter-clockwise, 0 not engaged.
-    pub handedness: i8,
-    /// Cycles since f_obs last opposed the goal.
-    pub idle: u32,
-    /// Goal distance at engagement, m.
-    pub hit_distance: Real,
-    /// Smallest goal distance so far, m, and the cycles since it last fell by `PROGRESS`.
-    pub best: Real,
-    pub since_best: u32,
-}
-
-impl Default for CirculationState {
-    fn default() -> Self {
-        CirculationState { handedness: 0, idle: 0, hit_distance: 0.0, best: Real::INFINITY, since_best: 0 }
-    }
-}
-
-/// Progress towards the target that counts as progress for `stuck_cycles`, m (a cap radius).
-const PROGRESS: Real = 0.02;
-
-/// Update one robot's circulation state from the f_obs of the last cycle
-/// ([`super::CirculationParams`]).
+/// Update one robot's circulation state `(handedness, cycles since opposed)` from the f_obs
+/// of the last cycle ([`super::CirculationParams`]).
 #[inline(always)]
-pub(super) fn engage(
-    c: &CirculationParams,
-    st: &mut CirculationState,
-    f: Vector,
-    to_goal: Vector,
-    hit: bool,
-) {
-    let d = sqrt(to_goal.norm_squared());
-    if d < st.best - PROGRESS {
-        (st.best, st.since_best) = (d, 0);
-    } else {
-        st.since_best = st.since_best.saturating_add(1);
-    }
-    if st.handedness != 0 && c.leave_margin.is_some_and(|m| d < st.hit_distance - m) {
-        *st = CirculationState { best: d, ..CirculationState::default() };
-        return;
-    }
+pub(super) fn engage(c: &CirculationParams, state: &mut (i8, u32), f: Vector, to_goal: Vector, hit: bool) {
     if f.dot(&to_goal) < 0.0 {
-        if st.handedness == 0 {
-            if (c.on_detection && !hit) || st.since_best < c.stuck_cycles {
+        if state.0 == 0 {
+            if c.on_detection && !hit {
                 return;
             }
             // Clockwise tangent (f.y, −f.x): keep it if it leans towards the target.
             let cw_leans = f.y * to_goal.x - f.x * to_goal.y >= 0.0;
-            st.handedness = if !c.choose_side || cw_leans { 1 } else { -1 };
-            st.hit_distance = d;
+            state.0 = if !c.choose_side || cw_leans { 1 } else { -1 };
         }
-        st.idle = 0;
-    } else if st.handedness != 0 {
-        st.idle += 1;
-        if st.idle >= c.release {
-            *st =
-                CirculationState { best: st.best, since_best: st.since_best, ..CirculationState::default() };
+        state.1 = 0;
+    } else if state.0 != 0 {
+        state.1 += 1;
+        if state.1 >= c.release {
+            *state = (0, 0);
         }
     }
 }
