@@ -361,6 +361,8 @@ def run_trials(
     profile: str = "ideal",
     record_trajectory: bool = False,
     threads: Optional[int] = None,
+    scenario_overrides: Optional[dict[str, Any]] = None,
+    profile_overrides: Optional[dict[str, Any]] = None,
 ) -> Trials:
     """Run trials with the command line's protocol."""
 

@@ -1,7 +1,11 @@
 //! The `Trials` class and `run_trials`: the trials of one (scenario, controller) cell.
 
+use std::sync::Arc;
+
 use pyo3::prelude::*;
-use sph_sim::{BatchJob, BatchOptions, Scenario, SimError, TableRow, run_batch};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use sph_sim::{BatchJob, BatchOptions, RobotProfile, Scenario, SimError, TableRow, run_batch};
 
 use super::{PyScenario, PyTrial, controller_arg, load_scenario, profile_arg, sim_err, to_py_json};
 use crate::{conv, errors};
@@ -151,13 +155,20 @@ impl PyTrials {
 /// record_trajectory keeps every robot's path in the records (for plotting). threads: worker
 /// threads (default: all cores). The GIL is released while the trials run.
 ///
+/// scenario_overrides: a dict merged over the scenario's tables, as its TOML file would have
+/// them (`{"physics": {"friction": 0.3}, "controllers": {"sph-obs": {"h": 0.25}}}`), then
+/// validated; ScenarioError names the key. profile_overrides: a dict merged over the named
+/// profile's fields (`latency`, `nominal_latency`, `motor_tau`, `position_noise`,
+/// `compensate`, …; numbers must be >= 0); ParameterError names the key. The sweep package
+/// (docs/sweeps.md) sets its axes through these two.
+///
 /// The result is the command line's: `run_trials(s, c, trials=t, seed=k, profile=p).to_dict()`
 /// equals `rows[0]` of `sph-swarm run --scenario s --controller c --trials t --seed k --profile p
 /// --json FILE`.
 #[pyfunction]
-#[pyo3(signature = (scenario, controller, *, trials = conv::TrialCount(50), seed = conv::Seed(0), profile = "ideal", record_trajectory = false, threads = None))]
+#[pyo3(signature = (scenario, controller, *, trials = conv::TrialCount(50), seed = conv::Seed(0), profile = "ideal", record_trajectory = false, threads = None, scenario_overrides = None, profile_overrides = None))]
 #[pyo3(
-    text_signature = "(scenario, controller, *, trials=50, seed=0, profile='ideal', record_trajectory=False, threads=None)"
+    text_signature = "(scenario, controller, *, trials=50, seed=0, profile='ideal', record_trajectory=False, threads=None, scenario_overrides=None, profile_overrides=None)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub fn run_trials(
@@ -169,6 +180,8 @@ pub fn run_trials(
     profile: &str,
     record_trajectory: bool,
     threads: Option<&Bound<'_, PyAny>>,
+    scenario_overrides: Option<&Bound<'_, PyAny>>,
+    profile_overrides: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyTrials> {
     let trials = trials.0;
     let threads = match threads {
@@ -178,15 +191,31 @@ pub fn run_trials(
         },
         _ => None,
     };
-    let scenario_obj = match scenario.cast::<PyScenario>() {
+    let mut scenario_obj = match scenario.cast::<PyScenario>() {
         Ok(s) => s.clone().unbind(),
         Err(_) => Py::new(py, load_scenario(scenario)?)?,
     };
+    if let Some(over) = scenario_overrides.filter(|o| !o.is_none()) {
+        let overridden = {
+            let base = scenario_obj.get();
+            let origin = base.origin.clone();
+            let merged: Scenario = merged_over(base.scenario.as_ref(), over, "scenario_overrides")
+                .map_err(|(key, msg)| errors::scenario(&origin, key.as_deref(), msg))?;
+            merged.validate(&origin).map_err(sim_err)?;
+            PyScenario { scenario: Arc::new(merged), label: base.label.clone(), origin }
+        };
+        scenario_obj = Py::new(py, overridden)?;
+    }
     let (s, label, origin) = {
         let s = scenario_obj.get();
         (s.scenario.clone(), s.label.clone(), s.origin.clone())
     };
-    let profile = profile_arg(profile)?;
+    let mut profile = profile_arg(profile)?;
+    if let Some(over) = profile_overrides.filter(|o| !o.is_none()) {
+        profile = merged_over(&profile, over, "profile_overrides")
+            .map_err(|(key, msg)| errors::parameter(key.as_deref(), msg))?;
+        check_profile(&profile)?;
+    }
     let spec = controller_arg(controller, &s, &origin, &profile)?;
     let opts = BatchOptions { trials, base_seed: seed.0, profile, record_trajectory };
     let config = serde_json::json!({ "command": "python run_trials" });
@@ -211,4 +240,50 @@ pub fn run_trials(
     };
     let row = rows.pop().ok_or_else(|| errors::simulation("run_trials: no result"))?;
     Ok(PyTrials { row, scenario: scenario_obj })
+}
+
+/// `base` with the dict `over` merged over its serialised form by [`sph_sim::overrides::merge`]
+/// (the merge scenario files and keyword parameters use) and deserialised back, so an unknown
+/// key or a wrong type is an error. Errors: the key (`arg.path`) and the message.
+fn merged_over<T: Serialize + DeserializeOwned>(
+    base: &T,
+    over: &Bound<'_, PyAny>,
+    arg: &str,
+) -> Result<T, (Option<String>, String)> {
+    let fail = |m: String| (Some(arg.to_owned()), format!("`{arg}`: {m}"));
+    if !over.is_instance_of::<pyo3::types::PyDict>() {
+        return Err(fail("expected a dict".to_owned()));
+    }
+    // json.dumps: plain numbers, strings, bools, lists and dicts; NaN and infinity refused.
+    let kwargs = pyo3::types::PyDict::new(over.py());
+    kwargs.set_item("allow_nan", false).map_err(|e| fail(e.to_string()))?;
+    let text: String = (|| -> PyResult<String> {
+        over.py().import("json")?.getattr("dumps")?.call((over,), Some(&kwargs))?.extract()
+    })()
+    .map_err(|e| fail(format!("not plain JSON data ({e})")))?;
+    let over: serde_json::Value = serde_json::from_str(&text).map_err(|e| fail(e.to_string()))?;
+    let mut value =
+        serde_json::to_value(base).map_err(|e| fail(format!("cannot serialise the defaults: {e}")))?;
+    sph_sim::overrides::merge(&mut value, over);
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        (Some(format!("{arg}.{path}")), format!("`{arg}.{path}`: {}", e.inner().to_string().trim()))
+    })
+}
+
+/// Every number of a profile is a length, a time, a speed or a count: none may be negative.
+fn check_profile(profile: &RobotProfile) -> PyResult<()> {
+    let value = serde_json::to_value(profile).map_err(|e| errors::simulation(e.to_string()))?;
+    if let serde_json::Value::Object(fields) = value {
+        for (key, v) in fields {
+            if v.as_f64().is_some_and(|x| x < 0.0) {
+                let key = format!("profile_overrides.{key}");
+                return Err(errors::parameter(
+                    Some(&key),
+                    format!("`{key}`: expected a value >= 0, got {v}"),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
