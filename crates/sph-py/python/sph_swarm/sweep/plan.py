@@ -23,6 +23,8 @@ from .schema import Parameter, Sweep, SweepError, Value
 
 #: Version of the plan layout in plan.json (a plan of another version is refused).
 PLAN_VERSION = 1
+#: Points per controller whose pilot trial sizes the batches (docs/sweeps.md, batching rule).
+PILOT_POINTS = 8
 
 
 @dataclass(frozen=True)
@@ -348,7 +350,7 @@ def run_point(source: Source, point: Point, first_seed: int, count: int, scratch
 
 def make_plan(sweep: Sweep, out: Path, log: Any = None) -> Plan:
     """Expand the sweep, check every point (a zero-trial run through the Rust validation),
-    time one pilot trial per controller and cut the trials into batches."""
+    time pilot trials per controller and cut the trials into batches."""
     import sph_swarm
 
     check_controller_keys(sweep)
@@ -370,16 +372,19 @@ def make_plan(sweep: Sweep, out: Path, log: Any = None) -> Plan:
                     f"{sweep.path}: point {sources[p.source].label} / {p.controller} / {p.profile} "
                     f"{p.params}: {e}"
                 ) from None
-        # Batch size: one pilot trial per controller (its first point), timed on this machine;
-        # a task gets floor(task_seconds / pilot time) trials, at least one.
+        # Batch size: per controller, one pilot trial at each of up to PILOT_POINTS of its
+        # points spread evenly over the sweep, timed on this machine (one thread); a task gets
+        # floor(task_seconds / mean pilot time) trials, at least one.
         seconds: dict[str, float] = {}
         for c in sweep.controllers:
-            first = next(p for p in points if p.controller == c)
+            mine = [p for p in points if p.controller == c]
+            picks = [mine[i * len(mine) // min(PILOT_POINTS, len(mine))] for i in range(min(PILOT_POINTS, len(mine)))]
             t0 = time.perf_counter()
-            run_point(sources[first.source], first, sweep.seed, 1, scratch)
-            seconds[c] = max(time.perf_counter() - t0, 1e-4)
+            for p in picks:
+                run_point(sources[p.source], p, sweep.seed, 1, scratch)
+            seconds[c] = max((time.perf_counter() - t0) / len(picks), 1e-4)
             if log:
-                log(f"pilot: one {c} trial took {seconds[c]:.3f} s")
+                log(f"pilot: {len(picks)} {c} trials took {seconds[c]:.3f} s each on average")
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     per_task = {c: max(1, int(sweep.task_seconds / s)) for c, s in seconds.items()}

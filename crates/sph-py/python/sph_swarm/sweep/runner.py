@@ -67,6 +67,7 @@ def run(
     that cluster. `max_batches` stops after that many new batches (a partial run).
     Returns counts and the measured trials per second."""
     import ray
+    from ray.exceptions import RayError
     from tqdm import tqdm  # type: ignore[import-untyped]
 
     plan = load_or_make_plan(sweep, out, log)
@@ -123,7 +124,14 @@ def run(
                 ready, _ = ray.wait(list(pending), num_returns=1)
                 for ref in ready:
                     batch = pending.pop(ref)
-                    index, results, node, _secs = ray.get(ref)
+                    try:
+                        index, results, node, _secs = ray.get(ref)
+                    except RayError as e:
+                        part = plan.partition(batch)
+                        raise SweepError(
+                            f"batch {batch.index} ({part['scenario']} / {part['controller']} / {part['profile']}) "
+                            f"failed on a worker; the finished batches are kept: {e}"
+                        ) from None
                     assert index == batch.index
                     write_batch(out, plan, batch, rows(plan, batch, results, node))
                     nodes.add(node)
