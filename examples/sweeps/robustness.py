@@ -110,16 +110,18 @@ def tornado(a: argparse.Namespace) -> None:
         print(f"| `{key}` | " + "; ".join(parts) + " |")
         lo_v, hi_v = vals[0], vals[-1]
         spans.append((key, rates[0], rates[-1], lo_v, hi_v, min(rates)))
-    spans.sort(key=lambda s: max(abs(s[1] - b_ok / b_n), abs(s[2] - b_ok / b_n)))
-    fig, ax = plt.subplots(figsize=(7, 0.6 * len(spans) + 1.2))
     ref = b_ok / b_n
-    for i, (key, lo, hi, lo_v, hi_v, _) in enumerate(spans):
-        ax.barh(i, lo - ref, left=ref, color="tab:blue", alpha=0.8, label="lowest value" if i == 0 else None)
-        ax.barh(i, hi - ref, left=ref, color="tab:orange", alpha=0.8, label="highest value" if i == 0 else None)
-        ax.text(min(lo, hi, ref) - 0.01, i, fmt(lo_v) + " / " + fmt(hi_v), ha="right", va="center", fontsize=7)
+    # Sorted by the worst reachability over the parameter's values, the largest drop on top.
+    spans.sort(key=lambda s: -s[5])
+    fig, ax = plt.subplots(figsize=(7, 0.6 * len(spans) + 1.2))
+    for i, (key, lo, hi, lo_v, hi_v, worst) in enumerate(spans):
+        ax.barh(i, worst - ref, left=ref, height=0.8, color="0.85", label="worst value" if i == 0 else None)
+        ax.barh(i + 0.15, lo - ref, left=ref, height=0.3, color="tab:blue", label="lowest value" if i == 0 else None)
+        ax.barh(i - 0.15, hi - ref, left=ref, height=0.3, color="tab:orange", label="highest value" if i == 0 else None)
+        ax.text(min(worst, ref) - 0.01, i, fmt(lo_v) + " / " + fmt(hi_v), ha="right", va="center", fontsize=7)
     ax.axvline(ref, color="k", lw=1)
     ax.set_yticks(range(len(spans)), [s[0].split(".", 1)[1] for s in spans])
-    ax.set_xlim(-0.3, 1.05)
+    ax.set_xlim(max(0.0, min(s[5] for s in spans) - 0.25), 1.02)
     ax.set_xlabel(f"reachability (baseline at the defaults: {ref:.2f})")
     ax.set_title(a.title or "one at a time around the defaults")
     ax.legend(loc="lower right", fontsize=7)
