@@ -122,7 +122,7 @@ def test_run_trials_overrides_name_the_key() -> None:
         "entry", "sph-obs", trials=1, seed=3, scenario_overrides={"controllers": {"sph-obs": {"k_p": 1.5}}}
     ).to_dict()
     assert a == b
-    assert a["records"][0]["sim_time_s"] != c["records"][0]["sim_time_s"] or a != c
+    assert a != c
 
 
 def sweep_cmd(sweep: pathlib.Path, out: pathlib.Path, *extra: str) -> list[str]:
