@@ -50,6 +50,10 @@ fn bad_values_are_refused_first_naming_the_flag() {
     assert!(e.contains("--nominal-latency") && !e.contains("--latency:"), "{e}");
     let e = refused(&with(&run, &["--latency=-0.1"]));
     assert!(e.contains("--latency"), "{e}");
+    let e = refused(&with(&run, &["--jitter", "-0.05"]));
+    assert!(e.contains("--jitter") && e.contains("-0.05"), "{e}");
+    let e = refused(&with(&run, &["--loss", "1"]));
+    assert!(e.contains("--loss") && e.contains("[0, 1)"), "{e}");
     // Output paths, checked before the 50 trials rather than after.
     let dir = tmp("cli-errors", "outdir");
     std::fs::create_dir_all(&dir).unwrap();

@@ -45,6 +45,14 @@ pub struct ModelArgs {
     /// unless the scenario sets them.
     #[arg(long, allow_negative_numbers = true)]
     pub nominal_latency: Option<f32>,
+    /// Link jitter, s: each command waits a further delay drawn uniformly from [0, J] on top of
+    /// the latency, still in order (default 0: a fixed latency).
+    #[arg(long, allow_negative_numbers = true)]
+    pub jitter: Option<f32>,
+    /// Probability that a command is lost on the link, in [0, 1); the robot keeps running its
+    /// last command (default 0).
+    #[arg(long, allow_negative_numbers = true)]
+    pub loss: Option<f32>,
     /// Drive the controllers from the measured poses: no latency compensation (the scenario's
     /// `robots.compensate` is ignored), and the SPH detector keeps its own ζ and I_thr.
     #[arg(long)]
@@ -199,6 +207,12 @@ pub(crate) fn profile_for(model: &ModelArgs, name: ProfileName) -> RobotProfile 
     if model.no_compensation {
         p.compensate = false;
     }
+    if let Some(j) = model.jitter {
+        p.latency_jitter = j;
+    }
+    if let Some(l) = model.loss {
+        p.command_loss = l;
+    }
     p
 }
 
@@ -208,6 +222,12 @@ pub(crate) fn apply_overrides(s: &mut Scenario, model: &ModelArgs) -> Result<()>
         if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
             bail!("{flag}: expected a latency ≥ 0 s, got {v}");
         }
+    }
+    if let Some(j) = model.jitter.filter(|j| !(j.is_finite() && *j >= 0.0)) {
+        bail!("--jitter: expected a jitter ≥ 0 s, got {j}");
+    }
+    if let Some(l) = model.loss.filter(|l| !(l.is_finite() && (0.0..1.0).contains(l))) {
+        bail!("--loss: expected a probability in [0, 1), got {l}");
     }
     if let Some(f) = model.friction.filter(|f| !(f.is_finite() && *f >= 0.0)) {
         bail!("--friction: expected a friction coefficient ≥ 0, got {f}");

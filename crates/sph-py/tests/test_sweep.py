@@ -107,6 +107,15 @@ def test_run_trials_overrides_name_the_key() -> None:
         sph_swarm.run_trials("entry", "sph-obs", trials=0, profile_overrides={"position_noise": -1.0})
     with pytest.raises(sph_swarm.ParameterError, match="profile_overrides"):
         sph_swarm.run_trials("entry", "sph-obs", trials=0, profile_overrides={"latency": float("nan")})
+    with pytest.raises(sph_swarm.ParameterError, match=r"profile_overrides.command_loss.*\[0, 1\)"):
+        sph_swarm.run_trials("entry", "sph-obs", trials=0, profile_overrides={"command_loss": 1.0})
+    # Jitter and loss change a trial, deterministically per seed.
+    lossy = {"latency_jitter": 0.05, "command_loss": 0.2}
+    j1 = sph_swarm.run_trials("barricade", "sph-obs", trials=1, seed=2, profile="toio", profile_overrides=lossy)
+    j2 = sph_swarm.run_trials("barricade", "sph-obs", trials=1, seed=2, profile="toio", profile_overrides=lossy)
+    j0 = sph_swarm.run_trials("barricade", "sph-obs", trials=1, seed=2, profile="toio")
+    assert j1.to_dict()["records"] == j2.to_dict()["records"]
+    assert j1.to_dict()["records"] != j0.to_dict()["records"]
     with pytest.raises(sph_swarm.ParameterError, match="expected a dict"):
         sph_swarm.run_trials("entry", "sph-obs", trials=0, profile_overrides=[1])  # type: ignore[arg-type]
     # The scenario survives the round trip through its serialised form, every obstacle type.

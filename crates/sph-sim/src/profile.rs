@@ -110,6 +110,15 @@ pub struct RobotProfile {
     pub dead_zone_units: i32,
     /// Largest command, units (firmware v2.1: 115).
     pub max_units: i32,
+    /// Link jitter, s: each command waits a further delay drawn uniformly from
+    /// [0, `latency_jitter`] on top of `latency`, and commands still arrive in the order they
+    /// were sent (a BLE link delivers in order). 0 (both named profiles) = a fixed latency.
+    #[serde(default)]
+    pub latency_jitter: Real,
+    /// Probability that a command is lost on the link, in [0, 1): the robot keeps running the
+    /// last command it received (as a toio cube does). 0 (both named profiles) = no loss.
+    #[serde(default)]
+    pub command_loss: Real,
     /// Standard deviation of Gaussian noise on each measured coordinate, m (0 = none).
     pub position_noise: Real,
     /// Quantum of measured positions, m (0 = exact). toio mat unit: 0.560/411 ≈ 1.3625 mm.
@@ -152,6 +161,8 @@ impl RobotProfile {
         speed_per_unit: TOIO_SPEED_PER_UNIT,
         dead_zone_units: 8,
         max_units: 115,
+        latency_jitter: 0.0,
+        command_loss: 0.0,
         position_noise: 0.0,
         position_quantum: 0.0,
         heading_quantum: 0.0,
@@ -172,6 +183,21 @@ impl RobotProfile {
         nominal_motor_tau: 0.04,
         ..RobotProfile::IDEAL
     };
+
+    /// Check the link model's values: `latency_jitter` finite and ≥ 0 s, `command_loss` in
+    /// [0, 1). Returns the offending field's name and what was expected.
+    pub fn check_link(&self) -> Result<(), (&'static str, String)> {
+        if !(self.latency_jitter.is_finite() && self.latency_jitter >= 0.0) {
+            return Err(("latency_jitter", format!("expected a jitter >= 0 s, got {}", self.latency_jitter)));
+        }
+        if !(self.command_loss.is_finite() && (0.0..1.0).contains(&self.command_loss)) {
+            return Err((
+                "command_loss",
+                format!("expected a probability in [0, 1), got {}", self.command_loss),
+            ));
+        }
+        Ok(())
+    }
 
     /// The compensator settings of a trial in `scenario`: this profile's nominal values with
     /// the scenario's `[robots]` overrides (`compensate`, `nominal_latency`) applied.

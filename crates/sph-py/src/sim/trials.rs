@@ -158,7 +158,7 @@ impl PyTrials {
 /// scenario_overrides: a dict merged over the scenario's tables, as its TOML file would have
 /// them (`{"physics": {"friction": 0.3}, "controllers": {"sph-obs": {"h": 0.25}}}`), then
 /// validated; ScenarioError names the key. profile_overrides: a dict merged over the named
-/// profile's fields (`latency`, `nominal_latency`, `motor_tau`, `position_noise`,
+/// profile's fields (`latency`, `latency_jitter`, `command_loss`, `nominal_latency`, `motor_tau`, `position_noise`,
 /// `compensate`, …; numbers must be >= 0); ParameterError names the key. The sweep package
 /// (docs/sweeps.md) sets its axes through these two.
 ///
@@ -273,6 +273,10 @@ fn merged_over<T: Serialize + DeserializeOwned>(
 
 /// Every number of a profile is a length, a time, a speed or a count: none may be negative.
 fn check_profile(profile: &RobotProfile) -> PyResult<()> {
+    if let Err((field, message)) = profile.check_link() {
+        let key = format!("profile_overrides.{field}");
+        return Err(errors::parameter(Some(&key), format!("`{key}`: {message}")));
+    }
     let value = serde_json::to_value(profile).map_err(|e| errors::simulation(e.to_string()))?;
     if let serde_json::Value::Object(fields) = value {
         for (key, v) in fields {

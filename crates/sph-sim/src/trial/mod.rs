@@ -264,7 +264,9 @@ impl<C: Controller> Trial<C> {
             world,
             // Substeps per control cycle: the scenario's substep size, at the controller's period.
             per_cycle: ((period / dt_sub).round() as u64).max(1),
-            motors: (0..n).map(|_| Motor::new(opts.profile, dt_sub)).collect(),
+            motors: (0..n)
+                .map(|i| Motor::with_link_seed(opts.profile, dt_sub, link_seed(opts.seed, i)))
+                .collect(),
             noise_rng: SplitMix64::new(opts.seed ^ 0xA076_1D64_78BD_642F),
             profile: opts.profile,
             seed: opts.seed,
@@ -636,4 +638,10 @@ pub fn run_trial(
 /// Distance helper for tests and metrics: `|a − b|` in m.
 pub fn distance(a: [Real; 2], b: [Real; 2]) -> Real {
     sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]))
+}
+
+/// The seed of robot `i`'s link draws (jitter, loss) in a trial of seed `seed`: distinct per
+/// robot and from the trial's other streams.
+fn link_seed(seed: u64, i: usize) -> u64 {
+    (seed ^ 0x5851_F42D_4C95_7F2D).wrapping_add((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
 }
