@@ -35,6 +35,7 @@ use crate::robot::Motor;
 use crate::scenario::{ROBOT_RADIUS, Scenario};
 use crate::world::{ObstacleId, Touch, World};
 
+mod occupancy;
 mod record;
 pub use record::{EndState, TrialMeasurements, TrialRecord};
 
@@ -72,13 +73,14 @@ pub fn place_robots(scenario: &Scenario, seed: u64) -> Result<Vec<(Vector, Real)
     let mut rng = SplitMix64::new(seed);
     let (lo, hi) = (scenario.start.min, scenario.start.max);
     let m = r.edge_margin;
-    let min2 = r.min_spacing * r.min_spacing;
     for _restart in 0..200 {
         let mut pts: Vec<Vector> = Vec::with_capacity(r.count);
+        let mut free = occupancy::Occupancy::new(lo, hi, r.min_spacing);
         'robot: while pts.len() < r.count {
             for _ in 0..2000 {
                 let p = Vector::new(rng.uniform(lo[0] + m, hi[0] - m), rng.uniform(lo[1] + m, hi[1] - m));
-                if pts.iter().all(|q| (q - p).norm_squared() >= min2) {
+                if free.is_free(p) {
+                    free.add(p);
                     pts.push(p);
                     continue 'robot;
                 }
