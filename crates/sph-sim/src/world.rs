@@ -22,6 +22,16 @@
 //! prediction distance is set to 8 mm, more than a robot's largest travel in one 16.7 ms
 //! substep (5.4 mm), so contacts are found before penetration. Contact recycling is off (contact
 //! points are recomputed every substep). Sleeping is off for robots.
+//!
+//! ## Large swarms
+//! From [`LARGE_WORLD_MIN_ROBOTS`] robots the world keeps each robot's heading in an array of
+//! its own instead of in the Rapier body's rotation (rotation is locked, and a disc's
+//! contacts do not depend on it), so that driving a robot only sets its velocity and Rapier
+//! no longer re-registers every body as moved by hand each substep; and it finds the robots
+//! touching a fixed collider once per substep from the fixed colliders' side (a few hundred)
+//! instead of walking every robot's contact pairs. Same model, not the same bits: contacts
+//! are computed in each body's frame, so a body frame that stays put rounds differently.
+//! Smaller worlds (every paper-sized field) run exactly as before (docs/scale.md §5).
 
 use rapier2d::prelude::*;
 use sph_core::math::{Real, Vector};
@@ -66,6 +76,22 @@ pub struct Touch {
     pub gap: Real,
 }
 
+/// Fewest robots for which a [`World`] runs in its large-swarm form (module docs): 1,000,
+/// the smallest large field (scenarios/large/); every paper-sized field has at most 30.
+pub const LARGE_WORLD_MIN_ROBOTS: usize = 1000;
+
+/// The large-swarm form's state: the headings and the touch table of the last substep.
+struct Large {
+    /// Each robot's heading, as Rapier's rotation type (the same arithmetic as the body's).
+    headings: Vec<Rotation>,
+    /// The walls and obstacles.
+    fixed: Vec<ColliderHandle>,
+    /// Robot `i`'s touches are `touches[start[i]..start[i + 1]]`, nearest first.
+    start: Vec<usize>,
+    touches: Vec<Touch>,
+    scratch: Vec<(usize, Touch)>,
+}
+
 /// The physics world of one trial.
 pub struct World {
     pw: PhysicsWorld,
@@ -75,6 +101,7 @@ pub struct World {
     width: Real,
     height: Real,
     tolerance: Real,
+    large: Option<Large>,
 }
 
 impl World {
@@ -117,12 +144,15 @@ impl World {
             ((0.5 * w, -0.5 * t), (0.5 * w + t, 0.5 * t)),
             ((0.5 * w, h + 0.5 * t), (0.5 * w + t, 0.5 * t)),
         ];
+        let mut fixed_handles = Vec::new();
         for (k, ((cx, cy), (hx, hy))) in walls.into_iter().enumerate() {
             let pose = Pose::from_translation(rapier2d::math::Vector::new(cx, cy));
-            pw.insert_collider(fixed(SharedShape::cuboid(hx, hy), pose, TAG_WALL | k as u128), None);
+            fixed_handles.push(
+                pw.insert_collider(fixed(SharedShape::cuboid(hx, hy), pose, TAG_WALL | k as u128), None),
+            );
         }
         for (k, pose, shape) in scenario.obstacle_shapes()? {
-            pw.insert_collider(fixed(shape, pose, TAG_OBSTACLE | k as u128), None);
+            fixed_handles.push(pw.insert_collider(fixed(shape, pose, TAG_OBSTACLE | k as u128), None));
         }
         let mut bodies = Vec::with_capacity(poses.len());
         let mut colliders = Vec::with_capacity(poses.len());
@@ -144,6 +174,13 @@ impl World {
             bodies.push(b);
             colliders.push(c);
         }
+        let large = (poses.len() >= LARGE_WORLD_MIN_ROBOTS).then(|| Large {
+            headings: poses.iter().map(|&(_, heading)| Rotation::new(heading)).collect(),
+            fixed: fixed_handles,
+            start: vec![0; poses.len() + 1],
+            touches: Vec::new(),
+            scratch: Vec::new(),
+        });
         Ok(World {
             pw,
             bodies,
@@ -152,7 +189,14 @@ impl World {
             width: w,
             height: h,
             tolerance: p.contact_tolerance,
+            large,
         })
+    }
+
+    /// Whether this world runs in the large-swarm form (at least [`LARGE_WORLD_MIN_ROBOTS`]
+    /// robots; module docs).
+    pub fn is_large(&self) -> bool {
+        self.large.is_some()
     }
 
     /// Number of robots.
@@ -167,9 +211,10 @@ impl World {
 
     /// Body centre (m) and heading (rad, `[-π, π)`) of robot `i`.
     pub fn pose(&self, i: usize) -> (Vector, Real) {
-        match self.pw.bodies.get(self.bodies[i]) {
-            Some(b) => (vec_to_na(b.translation()), heading_of(b.rotation())),
-            None => (Vector::new(Real::NAN, Real::NAN), Real::NAN),
+        match (self.pw.bodies.get(self.bodies[i]), &self.large) {
+            (Some(b), Some(l)) => (vec_to_na(b.translation()), heading_of(&l.headings[i])),
+            (Some(b), None) => (vec_to_na(b.translation()), heading_of(b.rotation())),
+            (None, _) => (Vector::new(Real::NAN, Real::NAN), Real::NAN),
         }
     }
 
@@ -179,6 +224,17 @@ impl World {
     /// component. Contacts then act on the translation only.
     pub fn drive(&mut self, i: usize, v: Real, omega: Real) {
         let dt = self.pw.integration_parameters.dt;
+        if let Some(l) = &mut self.large {
+            // The same arithmetic on the heading kept here; the body only gets its velocity
+            // (it never sleeps, so there is nothing to wake).
+            if let Some(b) = self.pw.bodies.get_mut(self.bodies[i]) {
+                let h = l.headings[i].angle();
+                let mid = h + 0.5 * omega * dt;
+                b.set_linvel(rapier2d::math::Vector::new(mid.cos(), mid.sin()) * v, false);
+                l.headings[i] = Rotation::new(h + omega * dt);
+            }
+            return;
+        }
         if let Some(b) = self.pw.bodies.get_mut(self.bodies[i]) {
             let h = b.rotation().angle();
             let mid = h + 0.5 * omega * dt;
@@ -190,37 +246,87 @@ impl World {
     /// Advance the physics by one substep.
     pub fn step(&mut self) {
         self.pw.step();
+        if self.large.is_some() {
+            self.collect_touches();
+        }
+    }
+
+    /// The large-swarm form's touch table: every robot's touches of this substep, found from
+    /// the fixed colliders' contact pairs, in the order [`World::touches`] gives them.
+    fn collect_touches(&mut self) {
+        let Some(mut l) = self.large.take() else { return };
+        l.scratch.clear();
+        for &fixed in &l.fixed {
+            for pair in self.pw.narrow_phase.contact_pairs_with(fixed) {
+                let robot = if pair.collider1 == fixed { pair.collider2 } else { pair.collider1 };
+                let Some(rc) = self.pw.colliders.get(robot) else { continue };
+                if rc.user_data & TAG_MASK != TAG_ROBOT {
+                    continue;
+                }
+                let i = (rc.user_data & ((1u128 << 64) - 1)) as usize;
+                let Some(body) = self.pw.bodies.get(self.bodies[i]) else { continue };
+                if let Some(t) = self.touch(body.translation(), robot, pair) {
+                    l.scratch.push((i, t));
+                }
+            }
+        }
+        l.scratch.sort_by(|a, b| {
+            a.0.cmp(&b.0).then(a.1.gap.total_cmp(&b.1.gap)).then(a.1.obstacle.cmp(&b.1.obstacle))
+        });
+        l.touches.clear();
+        let mut k = 0;
+        for i in 0..self.bodies.len() {
+            l.start[i] = l.touches.len();
+            while k < l.scratch.len() && l.scratch[k].0 == i {
+                l.touches.push(l.scratch[k].1);
+                k += 1;
+            }
+        }
+        l.start[self.bodies.len()] = l.touches.len();
+        self.large = Some(l);
+    }
+
+    /// The touch of the robot with collider `me` (body centre `centre`) in contact pair
+    /// `pair`, when the other collider is fixed and within the contact tolerance.
+    fn touch(&self, centre: rapier2d::math::Vector, me: ColliderHandle, pair: &ContactPair) -> Option<Touch> {
+        let other = if pair.collider1 == me { pair.collider2 } else { pair.collider1 };
+        let oc = self.pw.colliders.get(other)?;
+        let id = decode(oc.user_data)?;
+        // The gap is measured geometrically (projection of the centre onto the obstacle),
+        // not read from the manifold, whose points may be recycled from an earlier pose.
+        let proj = oc.shape().project_point(oc.position(), centre, true);
+        let d = centre - proj.point;
+        let len = d.length();
+        let gap = if proj.is_inside { -len - self.radius } else { len - self.radius };
+        if gap > self.tolerance {
+            return None;
+        }
+        let normal = if !proj.is_inside && len > 1e-9 {
+            d / len
+        } else {
+            // Centre inside the obstacle (deep penetration): the manifold's normal points
+            // from collider1 to collider2.
+            let n = pair.manifolds().first().map_or(rapier2d::math::Vector::X, |m| m.data.normal);
+            if pair.collider1 == me { -n } else { n }
+        };
+        Some(Touch { obstacle: id, point: vec_to_na(proj.point), normal: vec_to_na(normal), gap })
     }
 
     /// The fixed colliders robot `i` touches now (gap ≤ the scenario's contact tolerance),
     /// nearest first, appended to `out`.
     pub fn touches(&self, i: usize, out: &mut Vec<Touch>) {
+        if let Some(l) = &self.large {
+            out.extend_from_slice(&l.touches[l.start[i]..l.start[i + 1]]);
+            return;
+        }
         let start = out.len();
         let Some(body) = self.pw.bodies.get(self.bodies[i]) else { return };
         let centre = body.translation();
         let me = self.colliders[i];
         for pair in self.pw.narrow_phase.contact_pairs_with(me) {
-            let other = if pair.collider1 == me { pair.collider2 } else { pair.collider1 };
-            let Some(oc) = self.pw.colliders.get(other) else { continue };
-            let Some(id) = decode(oc.user_data) else { continue };
-            // The gap is measured geometrically (projection of the centre onto the obstacle),
-            // not read from the manifold, whose points may be recycled from an earlier pose.
-            let proj = oc.shape().project_point(oc.position(), centre, true);
-            let d = centre - proj.point;
-            let len = d.length();
-            let gap = if proj.is_inside { -len - self.radius } else { len - self.radius };
-            if gap > self.tolerance {
-                continue;
+            if let Some(t) = self.touch(centre, me, pair) {
+                out.push(t);
             }
-            let normal = if !proj.is_inside && len > 1e-9 {
-                d / len
-            } else {
-                // Centre inside the obstacle (deep penetration): the manifold's normal points
-                // from collider1 to collider2.
-                let n = pair.manifolds().first().map_or(rapier2d::math::Vector::X, |m| m.data.normal);
-                if pair.collider1 == me { -n } else { n }
-            };
-            out.push(Touch { obstacle: id, point: vec_to_na(proj.point), normal: vec_to_na(normal), gap });
         }
         out[start..].sort_by(|a, b| a.gap.total_cmp(&b.gap).then(a.obstacle.cmp(&b.obstacle)));
     }
