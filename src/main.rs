@@ -6,14 +6,18 @@
 //!   causes;
 //! - `scenarios`: list the built-in fields, check scenario files;
 //! - `fields generate`: write generated, solvable scenario files (docs/fields.md);
-//! - `bench`: controller step time against swarm size (Fig. 6);
+//! - `bench`: controller step time against swarm size (Fig. 6), or with `--sim` the
+//!   simulator's real-time factor on a field;
+//! - `goal-plot`: the fraction of robots in the goal against time, from results files;
 //! - `params`: a controller's default parameters, every tunable value with its default;
 //! - `toio`: scan for toio Core Cubes, encode commands and decode notifications by hand.
 
 mod cli {
     pub mod fields;
+    pub mod goal_plot;
     pub mod plot;
     pub mod progress;
+    pub mod realtime;
     pub mod sim;
     pub mod suite;
     pub mod toio;
@@ -46,6 +50,8 @@ enum Cmd {
     Fields(cli::fields::FieldsArgs),
     /// Controller step time against swarm size (paper Fig. 6).
     Bench(cli::sim::BenchArgs),
+    /// The fraction of robots in the goal against time, from results files (large swarms).
+    GoalPlot(cli::goal_plot::GoalPlotArgs),
     /// Print a controller's default parameters as JSON (every field, with its value).
     Params {
         /// Controller name: sph-obs, sph-obs-paper, sph, rvo, bound.
@@ -97,6 +103,7 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Scenarios(a) => cli::sim::run_scenarios(&a)?,
         Cmd::Fields(a) => cli::fields::run(&a)?,
         Cmd::Bench(a) => cli::sim::run_bench(&a)?,
+        Cmd::GoalPlot(a) => cli::goal_plot::run(&a)?,
     }
     Ok(())
 }

@@ -14,7 +14,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use sph_core::registry::ControllerKind;
 use sph_sim::bench::{BenchRow, bench_step_at};
-use sph_sim::scenario::{BUILTIN_NAMES, TABLE_I_FIELDS};
+use sph_sim::scenario::{BUILTIN_NAMES, LARGE_NAMES, TABLE_I_FIELDS};
 use sph_sim::{
     BatchJob, BatchOptions, BatchResults, Checkpoint, ControllerSpec, ProfileName, RobotProfile, Scenario,
     TableRow, TrialOptions, paper, run_batch_observed, run_trial, write_atomic,
@@ -155,6 +155,17 @@ pub struct BenchArgs {
     /// Draw time against N (log axes) to this `.svg` or `.png`.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Instead of the controller step: the simulator's real-time factor, one trial of each
+    /// of these fields (built-in names or `.toml` paths, comma-separated) per controller
+    /// (docs/scale.md §5). `--robots`, `--neighbours` and `--plot` do not apply.
+    #[arg(long, value_delimiter = ',')]
+    pub sim: Vec<String>,
+    /// With `--sim`: simulated seconds per trial (less if the trial ends first).
+    #[arg(long, default_value_t = 10.0, requires = "sim")]
+    pub sim_time: f64,
+    /// With `--sim`: the trial seed.
+    #[arg(long, default_value_t = 0, requires = "sim")]
+    pub seed: u64,
 }
 
 /// The density of `bench --neighbours`.
@@ -645,7 +656,7 @@ pub fn run_run(args: &RunArgs) -> Result<()> {
 /// `scenarios`: list built-ins, or validate files.
 pub fn run_scenarios(args: &ScenariosArgs) -> Result<()> {
     if args.check.is_empty() {
-        for name in BUILTIN_NAMES {
+        for name in BUILTIN_NAMES.iter().chain(LARGE_NAMES) {
             let s = Scenario::builtin(name)?;
             println!(
                 "{name:<18} {:.1} × {:.1} m, {} obstacles, {} robots, profile {}: {}",
@@ -687,6 +698,9 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
     }
     let kinds = parse_controllers(&args.controller)?;
     let pool = pool(Some(args.threads))?;
+    if !args.sim.is_empty() {
+        return super::realtime::run(args, &kinds, &pool);
+    }
     let pitch = match args.neighbours {
         Neighbours::Rest => sph_sim::bench::PITCH,
         Neighbours::Count(k) => sph_sim::bench::pitch_for_neighbours(k)

@@ -18,8 +18,10 @@
 //! - [`plot`]: Fig. 4 (trajectories) and Fig. 6 (scaling) as SVG or PNG.
 //! - [`replay`]: the replay page, one self-contained HTML file that plays a trial back.
 //! - [`plot_suite`]: the suite's reachability by family with Wilson intervals.
+//! - [`plot_goal`]: the fraction of robots in the goal against time (large swarms).
 //! - [`bench`](mod@bench): the Fig. 6 controller-step timing.
 //! - [`paper`]: the paper's Table I/II numbers.
+//! - [`realtime`]: the simulator's real-time factor on a field.
 //! - [`convert`]: the only glam ↔ nalgebra conversions.
 //! - `toio` (feature `toio`): virtual toio cubes at the byte level for sph-toio's bridge.
 //!
@@ -53,8 +55,10 @@ pub mod fieldgen;
 pub mod limits;
 pub mod paper;
 pub mod plot;
+pub mod plot_goal;
 pub mod plot_suite;
 pub mod profile;
+pub mod realtime;
 pub mod replay;
 pub mod robot;
 pub mod scenario;

@@ -23,6 +23,28 @@ pub const BUILTIN_NAMES: &[&str] = &[
     "pocket_maze_24",
 ];
 
+/// Names of the built-in large-swarm fields of `scenarios/large/` (docs/scale.md §6): Dense
+/// pillar and Pocket maze scaled up, and a plaza with columns and a narrow exit, each with
+/// 1,000 and 10,000 robots. Apart from [`BUILTIN_NAMES`], so that the commands and tests that
+/// walk the paper-sized fields (`table`, the solvability and file checks) do not take them.
+pub const LARGE_NAMES: &[&str] = &[
+    "dense_pillar_1000",
+    "pocket_maze_1000",
+    "plaza_1000",
+    "dense_pillar_10000",
+    "pocket_maze_10000",
+    "plaza_10000",
+];
+
+const LARGE_SOURCES: &[(&str, &str)] = &[
+    ("dense_pillar_1000", include_str!("../../../../scenarios/large/dense_pillar_1000.toml")),
+    ("pocket_maze_1000", include_str!("../../../../scenarios/large/pocket_maze_1000.toml")),
+    ("plaza_1000", include_str!("../../../../scenarios/large/plaza_1000.toml")),
+    ("dense_pillar_10000", include_str!("../../../../scenarios/large/dense_pillar_10000.toml")),
+    ("pocket_maze_10000", include_str!("../../../../scenarios/large/pocket_maze_10000.toml")),
+    ("plaza_10000", include_str!("../../../../scenarios/large/plaza_10000.toml")),
+];
+
 /// The four simulated fields of the paper's Table I, in its column order.
 pub const TABLE_I_FIELDS: &[&str] = &["entry", "dense_pillar", "barricade", "pocket_maze"];
 
@@ -43,13 +65,15 @@ const BUILTIN_SOURCES: &[(&str, &str)] = &[
 ];
 
 impl Scenario {
-    /// A built-in scenario by name (see [`BUILTIN_NAMES`]); works from any directory.
+    /// A built-in scenario by name (see [`BUILTIN_NAMES`] and [`LARGE_NAMES`]); works from
+    /// any directory.
     ///
     /// # Errors
     /// [`SimError::UnknownScenario`] for an unknown name.
     pub fn builtin(name: &str) -> Result<Scenario, SimError> {
         let (_, text) = BUILTIN_SOURCES
             .iter()
+            .chain(LARGE_SOURCES)
             .find(|(n, _)| *n == name)
             .ok_or_else(|| SimError::UnknownScenario(name.to_owned()))?;
         Scenario::from_toml_str(text, &format!("<built-in {name}>"))
@@ -57,7 +81,7 @@ impl Scenario {
 
     /// The TOML source of a built-in scenario.
     pub fn builtin_source(name: &str) -> Option<&'static str> {
-        BUILTIN_SOURCES.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+        BUILTIN_SOURCES.iter().chain(LARGE_SOURCES).find(|(n, _)| *n == name).map(|(_, t)| *t)
     }
 }
 
@@ -72,5 +96,24 @@ mod tests {
             assert_eq!(s.name, *name);
         }
         assert!(matches!(Scenario::builtin("nope"), Err(SimError::UnknownScenario(_))));
+    }
+
+    /// Each large field is its file of `scenarios/large/`, validates (start area and goal
+    /// disc hold the swarm), and has the robot count its name says.
+    #[test]
+    fn every_large_field_is_its_file_and_holds_its_swarm() {
+        assert_eq!(LARGE_NAMES.len(), LARGE_SOURCES.len());
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/large");
+        for name in LARGE_NAMES {
+            let s = Scenario::builtin(name).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(s.name, *name);
+            let count: usize = name.rsplit('_').next().and_then(|c| c.parse().ok()).unwrap_or(0);
+            assert_eq!(s.robots.count, count, "{name}");
+            assert!(s.goal_capacity().unwrap().robots >= count, "{name}");
+            let file =
+                Scenario::from_file(&dir.join(format!("{name}.toml"))).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(file, s, "{name}: built-in differs from its file");
+            assert!(Scenario::load(name).is_ok(), "{name}: not found by name");
+        }
     }
 }

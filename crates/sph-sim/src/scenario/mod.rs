@@ -92,7 +92,7 @@ pub mod overrides;
 mod schema;
 mod validate;
 
-pub use builtins::{BUILTIN_NAMES, TABLE_I_FIELDS};
+pub use builtins::{BUILTIN_NAMES, LARGE_NAMES, TABLE_I_FIELDS};
 pub use overrides::merge_overrides;
 pub use schema::{Field, Generated, Goal, Obstacle, PhysicsParams, ROBOT_RADIUS, Robots, StartArea};
 pub use validate::{GOAL_PACKING_DENSITY, GOAL_PACKING_SAFETY, GoalCapacity, min_goal_radius};
@@ -185,7 +185,7 @@ impl Scenario {
     /// [`SimError::UnknownScenario`] when `name_or_path` is neither, else as
     /// [`Scenario::from_file`].
     pub fn load(name_or_path: &str) -> Result<Scenario, SimError> {
-        if BUILTIN_NAMES.contains(&name_or_path) {
+        if BUILTIN_NAMES.contains(&name_or_path) || LARGE_NAMES.contains(&name_or_path) {
             return Scenario::builtin(name_or_path);
         }
         let path = Path::new(name_or_path);
