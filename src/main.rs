@@ -12,6 +12,7 @@
 
 mod cli {
     pub mod fields;
+    pub mod formation;
     pub mod plot;
     pub mod progress;
     pub mod sim;

@@ -14,7 +14,11 @@ use sph_sim::{
 /// Write Fig. 4 for one trial (`record` should carry its trajectory) to `path`
 /// (`.svg` or `.png`).
 pub fn write_trajectories(path: &Path, scenario: &Scenario, record: &TrialRecord, title: &str) -> Result<()> {
-    let svg = trajectories_svg(scenario, record, title, 600.0);
+    let svg = if scenario.formation.is_some() {
+        sph_sim::plot_formation::formation_svg(scenario, record, title, 600.0)?
+    } else {
+        trajectories_svg(scenario, record, title, 600.0)
+    };
     write_plot(path, &svg).with_context(|| format!("writing plot {}", path.display()))
 }
 

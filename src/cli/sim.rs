@@ -85,6 +85,10 @@ pub struct TableArgs {
     /// Scenarios (comma-separated names or files; default the four Table I fields).
     #[arg(long, value_delimiter = ',')]
     pub scenarios: Vec<String>,
+    /// A named set of scenarios instead: `formation` (the built-in formation fields, with
+    /// rvo-assign in place of rvo unless --controllers says otherwise; docs/formation.md).
+    #[arg(long, conflicts_with = "scenarios")]
+    pub set: Option<String>,
     /// Robot model and physics overrides.
     #[command(flatten)]
     pub model: ModelArgs,
@@ -96,7 +100,7 @@ pub struct RunArgs {
     /// A built-in scenario name or a path to a `.toml` file.
     #[arg(long)]
     pub scenario: String,
-    /// Controller: sph-obs, sph-obs-paper, sph, rvo, bound.
+    /// Controller: sph-obs, sph-obs-paper, sph, rvo, bound, rvo-assign.
     #[arg(long)]
     pub controller: String,
     /// Trials.
@@ -540,8 +544,15 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
     let profile_name =
         args.model.profile.as_deref().map(parse_profile).transpose()?.unwrap_or(ProfileName::Ideal);
     let profile = profile_for(&args.model, profile_name);
-    let controllers = parse_controllers(&args.controllers)?;
-    let names: Vec<String> = if args.scenarios.is_empty() {
+    let formation_set = super::formation::is_formation_set(args.set.as_deref())?;
+    let controllers = if formation_set && args.controllers.is_empty() {
+        ControllerKind::FORMATION.to_vec()
+    } else {
+        parse_controllers(&args.controllers)?
+    };
+    let names: Vec<String> = if formation_set {
+        sph_sim::scenario::FORMATION_FIELDS.iter().map(|s| s.to_string()).collect()
+    } else if args.scenarios.is_empty() {
         TABLE_I_FIELDS.iter().map(|s| s.to_string()).collect()
     } else {
         args.scenarios.clone()
@@ -569,6 +580,7 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
         profile.name
     );
     print!("{}", format_table(&rows, &fields, &controllers, &heading));
+    print!("{}", super::formation::format_formation(&rows));
     finish(&config, &rows, args.json.as_deref(), args.csv.as_deref(), cp_base)?;
     if let Some(dir) = &args.plots {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -632,6 +644,7 @@ pub fn run_run(args: &RunArgs) -> Result<()> {
             r.mean_path_length_m, r.mean_collision_points, r.mean_true_contacts, r.min_inter_robot_distance_m
         );
     }
+    print!("{}", super::formation::format_formation(&rows));
     finish(&config, &rows, args.json.as_deref(), None, args.json.as_deref())?;
     if let (Some(path), Some(row)) = (&args.plot, rows.first()) {
         plan.plot_row(row, path, None)?;
@@ -662,7 +675,13 @@ pub fn run_scenarios(args: &ScenariosArgs) -> Result<()> {
     let mut bad = 0;
     for path in &args.check {
         match Scenario::from_file(path) {
-            Ok(s) => println!("ok: {} ({}, {} obstacles)", path.display(), s.name, s.obstacles.len()),
+            Ok(s) => println!(
+                "ok: {} ({}, {} obstacles{})",
+                path.display(),
+                s.name,
+                s.obstacles.len(),
+                super::formation::targets_note(&s)
+            ),
             Err(e) => {
                 eprintln!("error: {e}");
                 bad += 1;

@@ -7,6 +7,7 @@
 //! | `sph-obs-paper` | the same with every option at the paper's reading ([`SphParams::paper`]) |
 //! | `sph` | plain SPH (Pac et al.): the same controller without detector and obstacle term |
 //! | `rvo` | ORCA as RVO2 computes it, among the robots only ([`RvoController`]) |
+//! | `rvo-assign` | the same ORCA under its own name for pattern formation: the swarm-interface recipe (ORCA among the robots plus an optimal robot–target assignment, which the caller makes and hands over as per-robot targets) |
 //! | `bound` | contact-based bouncing ([`BoundController`]) |
 
 use alloc::boxed::Box;
@@ -39,6 +40,9 @@ pub enum ControllerKind {
     /// `bound`: contact-based bouncing.
     #[cfg_attr(feature = "serde", serde(rename = "bound"))]
     Bound,
+    /// `rvo-assign`: ORCA among the robots, for per-robot targets from an assignment.
+    #[cfg_attr(feature = "serde", serde(rename = "rvo-assign"))]
+    RvoAssign,
 }
 
 impl ControllerKind {
@@ -51,6 +55,26 @@ impl ControllerKind {
         ControllerKind::Bound,
     ];
 
+    /// Every controller the registry builds: [`ControllerKind::ALL`], then `rvo-assign`.
+    pub const EVERY: [ControllerKind; 6] = [
+        ControllerKind::SphObs,
+        ControllerKind::SphObsPaper,
+        ControllerKind::Sph,
+        ControllerKind::Rvo,
+        ControllerKind::Bound,
+        ControllerKind::RvoAssign,
+    ];
+
+    /// The controllers of a formation table: `rvo-assign` takes the place of `rvo` (the same
+    /// ORCA; the assignment is the trial's, the same for every controller).
+    pub const FORMATION: [ControllerKind; 5] = [
+        ControllerKind::SphObs,
+        ControllerKind::SphObsPaper,
+        ControllerKind::Sph,
+        ControllerKind::RvoAssign,
+        ControllerKind::Bound,
+    ];
+
     /// The name used on the command line and in results files.
     pub const fn name(self) -> &'static str {
         match self {
@@ -59,6 +83,7 @@ impl ControllerKind {
             ControllerKind::Sph => "sph",
             ControllerKind::Rvo => "rvo",
             ControllerKind::Bound => "bound",
+            ControllerKind::RvoAssign => "rvo-assign",
         }
     }
 }
@@ -72,7 +97,7 @@ impl fmt::Display for ControllerKind {
 impl FromStr for ControllerKind {
     type Err = CoreError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        ControllerKind::ALL
+        ControllerKind::EVERY
             .into_iter()
             .find(|k| k.name() == s)
             .ok_or_else(|| CoreError::UnknownController(s.to_string()))
@@ -86,7 +111,7 @@ impl FromStr for ControllerKind {
 pub enum ControllerParams {
     /// For `sph-obs`, `sph-obs-paper` and `sph`.
     Sph(SphParams),
-    /// For `rvo`.
+    /// For `rvo` and `rvo-assign`.
     Rvo(RvoParams),
     /// For `bound`.
     Bound(BoundParams),
@@ -99,7 +124,7 @@ impl ControllerParams {
             ControllerKind::SphObs => ControllerParams::Sph(SphParams::default()),
             ControllerKind::SphObsPaper => ControllerParams::Sph(SphParams::paper()),
             ControllerKind::Sph => ControllerParams::Sph(SphParams::default().without_detection()),
-            ControllerKind::Rvo => ControllerParams::Rvo(RvoParams::default()),
+            ControllerKind::Rvo | ControllerKind::RvoAssign => ControllerParams::Rvo(RvoParams::default()),
             ControllerKind::Bound => ControllerParams::Bound(BoundParams::default()),
         }
     }
@@ -137,6 +162,9 @@ pub fn build_controller(
             Box::new(SphController::with_name(p.without_detection(), n_robots, "sph")?)
         }
         (ControllerKind::Rvo, ControllerParams::Rvo(p)) => Box::new(RvoController::new(*p, n_robots)?),
+        (ControllerKind::RvoAssign, ControllerParams::Rvo(p)) => {
+            Box::new(RvoController::with_name(*p, n_robots, "rvo-assign")?)
+        }
         (ControllerKind::Bound, ControllerParams::Bound(p)) => {
             Box::new(BoundController::new(*p, n_robots, seed)?)
         }

@@ -156,6 +156,8 @@ impl RvoParams {
 #[derive(Debug, Clone)]
 pub struct RvoController {
     params: RvoParams,
+    /// The registry name this controller reports.
+    name: &'static str,
     n: usize,
     sim: OrcaSimulator,
     /// The effective-centre velocity commanded last cycle, per robot (m/s).
@@ -174,9 +176,19 @@ impl RvoController {
     /// # Errors
     /// [`CoreError::InvalidParameter`] when `params` is invalid ([`RvoParams::validate`]).
     pub fn new(params: RvoParams, n_robots: usize) -> Result<Self, CoreError> {
+        Self::with_name(params, n_robots, "rvo")
+    }
+
+    /// A controller for `n_robots` robots reporting `name` (`rvo-assign` for the formation
+    /// baseline); otherwise as [`RvoController::new`].
+    ///
+    /// # Errors
+    /// As [`RvoController::new`].
+    pub fn with_name(params: RvoParams, n_robots: usize, name: &'static str) -> Result<Self, CoreError> {
         params.validate()?;
         let mut c = RvoController {
             params,
+            name,
             n: n_robots,
             sim: OrcaSimulator::new(params.period, params.agent_params()),
             last_velocity: Vec::new(),
@@ -210,7 +222,7 @@ impl RvoController {
 
 impl Controller for RvoController {
     fn name(&self) -> &'static str {
-        "rvo"
+        self.name
     }
 
     fn robot_count(&self) -> usize {

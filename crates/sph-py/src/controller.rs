@@ -437,7 +437,7 @@ pub fn make_controller(
         ControllerKind::SphObs | ControllerKind::SphObsPaper | ControllerKind::Sph => {
             Py::new(py, init.add_subclass(PySphController))?.into_any()
         }
-        ControllerKind::Rvo => Py::new(py, init.add_subclass(PyRvo))?.into_any(),
+        ControllerKind::Rvo | ControllerKind::RvoAssign => Py::new(py, init.add_subclass(PyRvo))?.into_any(),
         ControllerKind::Bound => Py::new(py, init.add_subclass(PyBound))?.into_any(),
     })
 }

@@ -25,6 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::controllers::ControllerFactory;
 use crate::error::SimError;
+use crate::formation::FormationSummary;
 use crate::profile::RobotProfile;
 use crate::scenario::Scenario;
 use crate::trial::{Trial, TrialOptions, TrialRecord};
@@ -83,6 +84,11 @@ pub struct TableRow {
     pub min_inter_robot_distance_m: f64,
     /// Every trial, in seed order.
     pub records: Vec<TrialRecord>,
+    /// Formation scenarios only: `mean_occupancy`, `mean_t90_s`, `mean_matched_error_m`,
+    /// `mean_hausdorff_m`, … ([`FormationSummary`]), flattened into the row; absent from
+    /// navigation rows.
+    #[serde(flatten)]
+    pub formation: Option<FormationSummary>,
 }
 
 impl TableRow {
@@ -114,6 +120,7 @@ impl TableRow {
                 .iter()
                 .map(|r| r.min_inter_robot_distance_m)
                 .fold(f64::INFINITY, f64::min),
+            formation: FormationSummary::of(records.iter().filter_map(|r| r.formation.as_ref())),
             records,
         }
     }

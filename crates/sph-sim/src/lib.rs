@@ -7,6 +7,7 @@
 //! - [`scenario`]: the TOML scenario schema, validation and the built-in fields.
 //! - [`overrides`]: merging override tables and keyword parameters over defaults.
 //! - [`fieldgen`]: generated fields (five families), the solvability search, shortest paths.
+//! - [`formation`]: pattern formation: shapes, the robot–target assignment, the formation metrics.
 //! - [`profile`]: the `ideal` and `toio` robot profiles.
 //! - [`robot`]: latency, quantisation and first-order motor lag per substep.
 //! - [`world`]: the Rapier world, the drive model and contact queries.
@@ -17,6 +18,7 @@
 //! - [`controllers`]: building registry controllers with scenario overrides.
 //! - [`plot`]: Fig. 4 (trajectories) and Fig. 6 (scaling) as SVG or PNG.
 //! - [`replay`]: the replay page, one self-contained HTML file that plays a trial back.
+//! - [`plot_formation`]: the formation plot (targets, matched pairs, inferred points).
 //! - [`plot_suite`]: the suite's reachability by family with Wilson intervals.
 //! - [`bench`](mod@bench): the Fig. 6 controller-step timing.
 //! - [`paper`]: the paper's Table I/II numbers.
@@ -50,9 +52,11 @@ pub mod controllers;
 pub mod convert;
 pub mod error;
 pub mod fieldgen;
+pub mod formation;
 pub mod limits;
 pub mod paper;
 pub mod plot;
+pub mod plot_formation;
 pub mod plot_suite;
 pub mod profile;
 pub mod replay;

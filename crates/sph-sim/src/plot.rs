@@ -52,14 +52,17 @@ pub fn trajectories_svg(scenario: &Scenario, record: &TrialRecord, title: &str, 
         (st.max[1] - st.min[1]) as f64 * s
     );
     let g = scenario.goal.point;
-    let _ = writeln!(
-        o,
-        r#"<circle cx="{:.2}" cy="{:.2}" r="{:.2}" fill="none" stroke="{LIME}" stroke-width="1.5" stroke-dasharray="6 4"/>"#,
-        x(g[0]),
-        y(g[1]),
-        scenario.goal.radius as f64 * s
-    );
-    let _ = writeln!(o, r#"<circle cx="{:.2}" cy="{:.2}" r="6" fill="{LIME}"/>"#, x(g[0]), y(g[1]));
+    // A formation's goal is its shape (drawn by `plot_formation`), not the goal disc.
+    if scenario.formation.is_none() {
+        let _ = writeln!(
+            o,
+            r#"<circle cx="{:.2}" cy="{:.2}" r="{:.2}" fill="none" stroke="{LIME}" stroke-width="1.5" stroke-dasharray="6 4"/>"#,
+            x(g[0]),
+            y(g[1]),
+            scenario.goal.radius as f64 * s
+        );
+        let _ = writeln!(o, r#"<circle cx="{:.2}" cy="{:.2}" r="6" fill="{LIME}"/>"#, x(g[0]), y(g[1]));
+    }
     // Obstacles.
     for ob in &scenario.obstacles {
         for poly in ob.outlines(64) {

@@ -1,4 +1,4 @@
-//! Scenario files: every file in `scenarios/` loads and runs; bad files give errors that
+//! Scenario files: every file in `scenarios/` and `scenarios/formation/` loads and runs; bad files give errors that
 //! name the file, the key and what was expected.
 mod common;
 
@@ -13,7 +13,10 @@ fn scenarios_dir() -> PathBuf {
 #[test]
 fn every_scenario_file_loads_and_runs_a_few_seconds() {
     let mut count = 0;
-    for entry in std::fs::read_dir(scenarios_dir()).unwrap() {
+    let entries = std::fs::read_dir(scenarios_dir())
+        .unwrap()
+        .chain(std::fs::read_dir(scenarios_dir().join("formation")).unwrap());
+    for entry in entries {
         let path = entry.unwrap().path();
         if path.extension().is_none_or(|e| e != "toml") {
             continue;

@@ -182,7 +182,7 @@ fn link_ms(a: &ToioRunArgs) -> (f64, f64) {
 fn compensates_by_default(kind: ControllerKind) -> bool {
     match kind {
         ControllerKind::SphObs | ControllerKind::SphObsPaper | ControllerKind::Sph => true,
-        ControllerKind::Rvo | ControllerKind::Bound => false,
+        ControllerKind::Rvo | ControllerKind::RvoAssign | ControllerKind::Bound => false,
     }
 }
 

@@ -176,7 +176,7 @@ impl SphController {
         self.plan_chunks(count);
         self.build_pairs_par();
         self.density_par(count);
-        self.record_detections();
+        self.record_detections(&obs.targets);
         self.refresh_points();
         self.stress_par(count);
         self.force_par(count);

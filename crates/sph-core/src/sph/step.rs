@@ -15,6 +15,11 @@ const HIT_COLLISION: u8 = 1;
 /// `hits` flag: the stagnation detector fired.
 const HIT_STAGNATION: u8 = 2;
 
+/// The neighbour guard's cone (`record_detections`): the half plane ahead of the missing
+/// motion (cos 0 = ±90°). A push from beside-and-behind leaves the gap at up to 90° from the
+/// pusher; the jam guard's ±60° missed those pushes (docs/extensions.md §6).
+const NEIGHBOUR_GUARD_COS: Real = 0.0;
+
 /// [`SphController::step_passes`] as an [`isa::Job`](crate::isa::Job).
 pub(super) struct StepJob<'a, 'o> {
     /// The controller to step.
@@ -87,7 +92,7 @@ impl SphController {
         self.observe(obs);
         let count = self.sort_into_slots(obs);
         self.pass_density(count, level);
-        self.record_detections();
+        self.record_detections(&obs.targets);
         self.refresh_points();
         self.pass_stress(count);
         self.pass_force(count);
@@ -178,24 +183,48 @@ impl SphController {
     }
 
     /// Record this step's detections in robot order (deterministic), after the optional jam
-    /// guard.
+    /// guard and, with per-robot targets, the neighbour guard.
+    ///
+    /// **Neighbour guard** (per-robot targets and a jam guard only; docs/extensions.md §6): a
+    /// detection is dropped while another robot's effective centre lies within the jam guard's
+    /// reach and within ±90° of the motion the robot is missing — the gap `v_cmd − v'` for a
+    /// gap detection, the direction to its own target for a stagnation detection. A robot
+    /// blocked or pushed by a neighbour misses motion towards that neighbour (a push from
+    /// behind leaves `v' − v_cmd` pointing away from the pusher); a robot at a wall misses
+    /// motion into the wall, where no robot is. With one goal for the whole swarm this guard
+    /// is off, so navigation keeps its numbers.
     #[inline(always)]
-    pub(super) fn record_detections(&mut self) {
+    pub(super) fn record_detections(&mut self, targets: &Targets<'_>) {
         let p = self.params;
         for i in 0..self.n {
             if self.hits[i] == 0 {
                 continue;
             }
+            let slot = self.scratch.slot_of[i] as usize;
+            let guard = match (targets, p.detector.jam_guard) {
+                (Targets::PerRobot(_), Some(g)) => Some(g),
+                _ => None,
+            };
             if self.hits[i] & HIT_COLLISION == 0 {
                 // Stagnation only: a virtual point where the robot hovers (no jam guard: the
                 // robot is still, it pushes against nothing).
+                if let Some(g) = guard
+                    && self.neighbour_towards(slot, targets.get(i) - self.centres[i], g, NEIGHBOUR_GUARD_COS)
+                {
+                    continue;
+                }
                 self.detections += 1;
                 self.memory.insert(self.centres[i]);
                 continue;
             }
             let cmd = self.detector_states[i].prev_cmd;
             if let Some(g) = p.detector.jam_guard
-                && self.jammed(self.scratch.slot_of[i] as usize, cmd, g)
+                && self.jammed(slot, cmd, g)
+            {
+                continue;
+            }
+            if let Some(g) = guard
+                && self.neighbour_towards(slot, cmd - self.observed_velocity[i], g, NEIGHBOUR_GUARD_COS)
             {
                 continue;
             }
@@ -302,9 +331,17 @@ pub(super) fn convert_one(
 }
 
 impl SphController {
-    /// Whether another robot blocks robot in slot `a` in its commanded direction.
+    /// Whether another robot blocks robot in slot `a` in its commanded direction: an
+    /// effective centre within `dist` and within ±60° of `cmd`.
     #[inline(always)]
     pub(super) fn jammed(&self, a: usize, cmd: Vector, dist: Real) -> bool {
+        self.neighbour_towards(a, cmd, dist, 0.5)
+    }
+
+    /// Whether another robot's effective centre lies within `dist` of slot `a`'s and at an
+    /// angle to `dir` whose cosine exceeds `cos_min`.
+    #[inline(always)]
+    pub(super) fn neighbour_towards(&self, a: usize, cmd: Vector, dist: Real, cos_min: Real) -> bool {
         let n = sqrt(cmd.norm_squared());
         if n < 1e-6 {
             return false;
@@ -322,7 +359,7 @@ impl SphController {
                 // The neighbour lies along d = q_b − q_a.
                 let d = Vector::new(s.pos_x[b as usize], s.pos_y[b as usize]) - pa;
                 let r = sqrt(d.norm_squared());
-                b as usize != a && r < dist && d.dot(&u) > 0.5 * r
+                b as usize != a && r < dist && d.dot(&u) > cos_min * r
             })
         })
     }

@@ -249,6 +249,9 @@ class Trial:
     def time_to_goal(self) -> Optional[float]:
         """Time to goal, s."""
     @property
+    def formation(self) -> Optional[dict[str, Any]]:
+        """Formation metrics (formation scenarios), else None."""
+    @property
     def sim_time(self) -> float:
         """Simulated time at the end, s."""
     @property
@@ -314,6 +317,9 @@ class Trials:
     @property
     def mean_time(self) -> Optional[float]:
         """Mean time to goal of the successes, s."""
+    @property
+    def formation(self) -> Optional[dict[str, Any]]:
+        """Formation means of the row (formation scenarios), else None."""
     @property
     def successes(self) -> int:
         """Successful trials."""
@@ -437,6 +443,12 @@ class Simulation:
     @property
     def collision_points(self) -> _FloatArray:
         """Inferred collision points, (M, 2), m."""
+    @property
+    def targets(self) -> Optional[_FloatArray]:
+        """Each robot's formation target, (N, 2), m; None for navigation."""
+    @property
+    def occupancy(self) -> Optional[float]:
+        """Fraction of reachable formation targets occupied; None for navigation."""
     @property
     def trajectory(self) -> _FloatArray:
         """Body centres every cycle so far, (T, N, 2), m."""

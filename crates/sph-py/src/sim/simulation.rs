@@ -146,6 +146,20 @@ impl PySimulation {
         conv::vectors_to_py(py, self.state().collision_points())
     }
 
+    /// Formation scenarios: each robot's target now, (N, 2), m (what the controller is
+    /// handed; None for navigation).
+    #[getter]
+    fn targets<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray2<f64>>>> {
+        self.state().formation().map(|f| conv::vectors_to_py(py, f.assigned())).transpose()
+    }
+
+    /// Formation scenarios: the fraction of reachable targets occupied at the last
+    /// measurement (None for navigation).
+    #[getter]
+    fn occupancy(&self) -> Option<f64> {
+        self.state().formation().map(|f| f.evaluator().occupancy())
+    }
+
     /// Body centres every control cycle so far, (T, N, 2), m (T = cycles + 1).
     #[getter]
     fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {

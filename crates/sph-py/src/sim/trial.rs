@@ -53,6 +53,14 @@ impl PyTrial {
         self.record.invalid_reason.as_deref()
     }
 
+    /// Formation scenarios: the formation metrics as a dict (`occupancy`, `t90_s`,
+    /// `matched_error_mean_m`, `matched_error_max_m`, `hausdorff_m`, `stuck_robots`,
+    /// `unreachable_targets`), as in the results file; None for navigation.
+    #[getter]
+    fn formation<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.record.formation.as_ref().map(|f| to_py_json(py, f)).transpose()
+    }
+
     /// Time of the first passing success test, s (None without success).
     #[getter]
     fn time_to_goal(&self) -> Option<f64> {

@@ -102,6 +102,14 @@ impl PyTrials {
             .collect()
     }
 
+    /// Formation scenarios: the row's formation means as a dict (`mean_occupancy`,
+    /// `mean_t90_s`, `mean_matched_error_m`, `mean_hausdorff_m`, `mean_stuck_robots`,
+    /// `unreachable_targets`); None for navigation.
+    #[getter]
+    fn formation<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.row.formation.as_ref().map(|f| to_py_json(py, f)).transpose()
+    }
+
     /// The summary row with its records as a dict, exactly as in the command line's
     /// `run --json` results file (`rows[0]`).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {

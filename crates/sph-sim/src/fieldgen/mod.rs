@@ -118,6 +118,7 @@ pub fn generate(family: Family, seed: u64) -> Result<GeneratedField, SimError> {
             obstacles: draft.obstacles,
             controllers: Default::default(),
             generated: None,
+            formation: None,
         };
         if s.validate(&file_name).is_err() {
             continue;

@@ -6,7 +6,8 @@ use crate::error::SimError;
 
 /// Names of the built-in scenarios, in the order of the paper (Table I fields, then the
 /// real-robot fields of Table II, then variants: the doorway, and Entry, Dense pillar and Pocket
-/// maze with 16 and 24 robots).
+/// maze with 16 and 24 robots), then the formation fields of `scenarios/formation/` and the
+/// 8-robot formation of the virtual-cube demo.
 pub const BUILTIN_NAMES: &[&str] = &[
     "entry",
     "dense_pillar",
@@ -21,10 +22,25 @@ pub const BUILTIN_NAMES: &[&str] = &[
     "dense_pillar_24",
     "pocket_maze_16",
     "pocket_maze_24",
+    "formation_ring_pillar",
+    "formation_letter_barricade",
+    "formation_square_pocket",
+    "formation_line_pillars",
+    "formation_square_blocked",
+    "formation_toio_8",
 ];
 
 /// The four simulated fields of the paper's Table I, in its column order.
 pub const TABLE_I_FIELDS: &[&str] = &["entry", "dense_pillar", "barricade", "pocket_maze"];
+
+/// The formation fields (`scenarios/formation/`, docs/formation.md): `table --set formation`.
+pub const FORMATION_FIELDS: &[&str] = &[
+    "formation_ring_pillar",
+    "formation_letter_barricade",
+    "formation_square_pocket",
+    "formation_line_pillars",
+    "formation_square_blocked",
+];
 
 const BUILTIN_SOURCES: &[(&str, &str)] = &[
     ("entry", include_str!("../../../../scenarios/entry.toml")),
@@ -40,6 +56,18 @@ const BUILTIN_SOURCES: &[(&str, &str)] = &[
     ("dense_pillar_24", include_str!("../../../../scenarios/dense_pillar_24.toml")),
     ("pocket_maze_16", include_str!("../../../../scenarios/pocket_maze_16.toml")),
     ("pocket_maze_24", include_str!("../../../../scenarios/pocket_maze_24.toml")),
+    ("formation_ring_pillar", include_str!("../../../../scenarios/formation/formation_ring_pillar.toml")),
+    (
+        "formation_letter_barricade",
+        include_str!("../../../../scenarios/formation/formation_letter_barricade.toml"),
+    ),
+    ("formation_square_pocket", include_str!("../../../../scenarios/formation/formation_square_pocket.toml")),
+    ("formation_line_pillars", include_str!("../../../../scenarios/formation/formation_line_pillars.toml")),
+    (
+        "formation_square_blocked",
+        include_str!("../../../../scenarios/formation/formation_square_blocked.toml"),
+    ),
+    ("formation_toio_8", include_str!("../../../../scenarios/formation/formation_toio_8.toml")),
 ];
 
 impl Scenario {

@@ -62,6 +62,16 @@
 //!
 //! [controllers.sph-obs]              # optional overrides, merged over the controller defaults
 //! h = 0.25
+//!
+//! [formation]                        # optional: form a shape (docs/formation.md)
+//! assignment = "hungarian"           #   "hungarian" (default), "fixed" or "dynamic"
+//! tolerance = 0.0225                 #   m, occupied within this; default the robot radius
+//! success_fraction = 0.95            #   of the reachable targets; default 0.95
+//! [formation.shape]                  #   one of:
+//! type = "polygon"                   #   a filled simple polygon, hexagonal lattice
+//! points = [[0.6, 0.3], [0.8, 0.3], [0.8, 0.6], [0.6, 0.6]]
+//! # type = "outline", points = [...], closed = true   evenly along a polyline
+//! # type = "points", points = [...]                   one target per robot
 //! ```
 //!
 //! Validation ([`Scenario::validate`], `scenario/validate.rs`; all errors name the file, the
@@ -70,7 +80,12 @@
 //! robots, and a goal that can hold them: obstacles may overlap the goal disc, but the goal
 //! point must be at least [`ROBOT_RADIUS`] from every obstacle and from the field's edges, and
 //! the free part of the disc must hold `robots.count` robots by the packing rule of
-//! [`GoalCapacity`] (an empty 0.15 m disc holds 30).
+//! [`GoalCapacity`] (an empty 0.15 m disc holds 30). With `[formation]` the goal disc is not
+//! the goal, so its capacity is not checked; the shape is instead (targets inside the field,
+//! at least a robot diameter apart, one per robot, at most
+//! [`MAX_FORMATION_ROBOTS`](crate::formation::MAX_FORMATION_ROBOTS) robots, and at least one
+//! reachable target; a target inside an obstacle is *unreachable*, see
+//! [`crate::formation::FormationTargets`]).
 //!
 //! The module's parts: this file (the [`Scenario`] type and its loaders), `schema.rs` (the
 //! tables of the schema above), `builtins.rs` (the built-in scenarios), [`overrides`] (merging
@@ -92,9 +107,12 @@ pub mod overrides;
 mod schema;
 mod validate;
 
-pub use builtins::{BUILTIN_NAMES, TABLE_I_FIELDS};
+pub use builtins::{BUILTIN_NAMES, FORMATION_FIELDS, TABLE_I_FIELDS};
 pub use overrides::merge_overrides;
-pub use schema::{Field, Generated, Goal, Obstacle, PhysicsParams, ROBOT_RADIUS, Robots, StartArea};
+pub use schema::{
+    Assignment, Field, Formation, Generated, Goal, Obstacle, PhysicsParams, ROBOT_RADIUS, Robots, Shape,
+    StartArea,
+};
 pub use validate::{GOAL_PACKING_DENSITY, GOAL_PACKING_SAFETY, GoalCapacity, min_goal_radius};
 
 /// A scenario: field, start area, goal, robots, physics and obstacles.
@@ -131,6 +149,10 @@ pub struct Scenario {
     /// Provenance of a generated field (`[generated]`); `None` in hand-written files.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub generated: Option<Generated>,
+    /// A shape to form instead of the goal disc (`[formation]`, docs/formation.md); `None`:
+    /// navigation to the goal.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formation: Option<Formation>,
 }
 
 fn default_time_limit() -> Real {

@@ -219,6 +219,79 @@ impl Default for PhysicsParams {
     }
 }
 
+/// The `[formation]` table: the robots form a shape instead of gathering in the goal disc
+/// (module [`crate::formation`], docs/formation.md). With it, the goal's `point` and `radius`
+/// are not part of the success test; its `speed_threshold` is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Formation {
+    /// The shape, sampled into one target per robot.
+    pub shape: Shape,
+    /// Which robot goes to which target. Default `hungarian`.
+    #[serde(default)]
+    pub assignment: Assignment,
+    /// A target is occupied while a robot's body centre is within this distance of it, m.
+    /// Default the robot radius (0.0225): the cap then covers the target.
+    #[serde(default = "default_tolerance")]
+    pub tolerance: Real,
+    /// Success needs this fraction of the reachable targets occupied (and every robot slower
+    /// than `goal.speed_threshold`). Default 0.95.
+    #[serde(default = "default_success_fraction")]
+    pub success_fraction: Real,
+}
+
+fn default_tolerance() -> Real {
+    ROBOT_RADIUS
+}
+fn default_success_fraction() -> Real {
+    0.95
+}
+
+/// The shape of a formation (`[formation.shape]`), m. Text is not a shape type: no glyph
+/// source is part of the project (docs/formation.md); a letter is drawn as an outline or a
+/// polygon.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Shape {
+    /// Explicit targets, exactly one per robot.
+    Points {
+        /// The targets, m.
+        #[serde(deserialize_with = "exact::pairs")]
+        points: Vec<[Real; 2]>,
+    },
+    /// A filled region (a simple polygon, convex or not, either winding): one target per
+    /// robot on a hexagonal lattice whose spacing follows from the robot count.
+    Polygon {
+        /// The vertices, m, in order around the region.
+        #[serde(deserialize_with = "exact::pairs")]
+        points: Vec<[Real; 2]>,
+    },
+    /// Targets evenly along a polyline.
+    Outline {
+        /// The polyline's vertices, m.
+        #[serde(deserialize_with = "exact::pairs")]
+        points: Vec<[Real; 2]>,
+        /// Also join the last point to the first (then no target repeats at the join).
+        #[serde(default)]
+        closed: bool,
+    },
+}
+
+/// How robots are matched to targets ([`crate::formation::assign`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Assignment {
+    /// Once, at the start: the matching with the least sum of squared distances from the
+    /// measured start positions.
+    #[default]
+    Hungarian,
+    /// Robot `i` goes to target `i` (the shape's sample order).
+    Fixed,
+    /// As `hungarian`, and solved again from the measured positions every
+    /// [`REASSIGN_EVERY`](crate::formation::REASSIGN_EVERY) control cycles.
+    Dynamic,
+}
+
 /// A fixed obstacle.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]

@@ -303,8 +303,9 @@ impl Scenario {
                 ),
             );
         }
+        // A formation's robots spread over its shape: the goal disc need not hold them.
         let cap = self.goal_capacity()?;
-        if r.count > cap.robots {
+        if self.formation.is_none() && r.count > cap.robots {
             return err(
                 "goal.radius",
                 format!(
@@ -341,6 +342,9 @@ impl Scenario {
             })?;
             crate::controllers::resolve_params(kind, Some(table))
                 .map_err(|m| SimError::scenario(origin, &key, m))?;
+        }
+        if let Some(f) = &self.formation {
+            crate::formation::validate(self, f, origin)?;
         }
         Ok(())
     }
@@ -381,7 +385,7 @@ impl Scenario {
 }
 
 fn controller_names() -> String {
-    sph_core::registry::ControllerKind::ALL.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ")
+    sph_core::registry::ControllerKind::EVERY.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ")
 }
 
 fn finite_point(origin: &str, key: &str, p: [Real; 2]) -> Result<(), SimError> {

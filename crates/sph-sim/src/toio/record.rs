@@ -71,6 +71,7 @@ pub fn trial_record(report: &BridgeReport, seed: u64, truth: Option<&GroundTruth
             .collect(),
         end_state: None,
         trajectory: (!trajectory.is_empty()).then_some(trajectory),
+        formation: None,
     })
 }
 

@@ -14,6 +14,10 @@
 //!   true body-centre speed over the last cycle, `|p(t) − p(t − Δt)| / Δt`, is at most the
 //!   threshold (the paper's "speed ≤ 0.1 m/s"; docs/paper-notes.md §2.1 reads it as the max over
 //!   robots); the trial stops at the first cycle that passes, or at the time limit.
+//! - a `[formation]` scenario ([`crate::formation`]) hands the controller one target per robot
+//!   (the assignment of its `assignment` key, from the measured poses) and replaces "every
+//!   robot in the goal disc" by "at least `success_fraction` of the reachable targets
+//!   occupied"; the speed test is the same.
 //! - when the profile's latency compensation is active ([`RobotProfile::latency_params`]:
 //!   `compensate` and a positive `nominal_latency`, after the scenario's overrides), the
 //!   controller — whichever it is — is wrapped in [`sph_core::latency::LatencyCompensated`] for the
@@ -30,6 +34,7 @@ use sph_core::rng::SplitMix64;
 
 use crate::convert::{na_from_array, na_to_array};
 use crate::error::SimError;
+use crate::formation::FormationRun;
 use crate::profile::RobotProfile;
 use crate::robot::Motor;
 use crate::scenario::{ROBOT_RADIUS, Scenario};
@@ -228,6 +233,8 @@ pub struct Trial<C: Controller> {
     step_index: u64,
     cycle: u64,
     outcome: StepOutcome,
+    /// The formation of a `[formation]` scenario: per-robot targets and its success test.
+    formation: Option<FormationRun>,
 }
 
 impl<C: Controller> Trial<C> {
@@ -300,8 +307,12 @@ impl<C: Controller> Trial<C> {
             step_index: 0,
             cycle: 0,
             outcome: StepOutcome::Running,
+            formation: scenario.formation.is_some().then(|| FormationRun::new(scenario)).transpose()?,
         };
         trial.measure();
+        if let Some(f) = trial.formation.as_mut() {
+            f.update_assignment(0, &trial.obs);
+        }
         Ok(trial)
     }
 
@@ -374,7 +385,10 @@ impl<C: Controller> Trial<C> {
                 self.first_95_in = Some(self.time());
             }
         }
-        if self.goal.passes(self.cycle, all_in, max_speed) {
+        // A formation replaces "every robot in the goal disc" by its occupancy.
+        let (cycle, time, period_s) = (self.cycle, self.time(), self.period_s);
+        let formed = self.formation.as_mut().map(|f| f.measure(cycle, time, period_s, &self.prev));
+        if self.goal.passes(self.cycle, formed.unwrap_or(all_in), max_speed) {
             self.time_to_goal = Some(self.time());
             self.outcome = StepOutcome::Success;
         } else if self.cycle >= self.max_cycles {
@@ -395,7 +409,14 @@ impl<C: Controller> Trial<C> {
             return self.outcome;
         }
         // Control.
-        let mut o = Observation::new(&self.obs, Targets::Single(self.goal.goal));
+        if let Some(f) = self.formation.as_mut() {
+            f.update_assignment(self.cycle, &self.obs);
+        }
+        let targets = match &self.formation {
+            Some(f) => Targets::PerRobot(f.assigned()),
+            None => Targets::Single(self.goal.goal),
+        };
+        let mut o = Observation::new(&self.obs, targets);
         if self.uses_contacts {
             o = o.with_contacts(&self.contacts);
         }
@@ -546,6 +567,11 @@ impl<C: Controller> Trial<C> {
         self.trajectory.as_deref()
     }
 
+    /// The formation (targets, assignment, evaluator) of a `[formation]` scenario.
+    pub fn formation(&self) -> Option<&FormationRun> {
+        self.formation.as_ref()
+    }
+
     /// The physics world.
     pub fn world(&self) -> &World {
         &self.world
@@ -599,6 +625,10 @@ impl<C: Controller> Trial<C> {
                 _ => 0.0,
             },
         };
+        let formation = self
+            .formation
+            .as_ref()
+            .map(|f| f.record(&final_positions.iter().map(|p| na_from_array(*p)).collect::<Vec<_>>()));
         TrialRecord::from_measurements(TrialMeasurements {
             seed: self.seed,
             invalid_reason: self.invalid.clone(),
@@ -612,6 +642,7 @@ impl<C: Controller> Trial<C> {
             final_positions,
             end_state: Some(end_state),
             trajectory,
+            formation,
         })
     }
 }

@@ -6,6 +6,8 @@ use serde::{Deserialize, Serialize};
 use sph_core::math::Real;
 use sph_core::metrics;
 
+use crate::formation::FormationRecord;
+
 /// Everything measured in one trial.
 ///
 /// The end-state fields after `final_positions` (`max_centroid_departure_m` …
@@ -79,6 +81,10 @@ pub struct TrialRecord {
     /// (whatever their speed), s; absent for smaller swarms and if it never happened.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_to_95_percent_in_goal_s: Option<f64>,
+    /// Formation scenarios only: the formation metrics ([`crate::formation`]); absent from
+    /// navigation records.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formation: Option<FormationRecord>,
 }
 
 /// What a trial measured: the input of [`TrialRecord::from_measurements`], the one place a
@@ -112,6 +118,8 @@ pub struct TrialMeasurements {
     pub end_state: Option<EndState>,
     /// Body centres every control cycle, when recorded.
     pub trajectory: Option<Vec<Vec<[Real; 2]>>>,
+    /// The formation metrics (formation scenarios only).
+    pub formation: Option<FormationRecord>,
 }
 
 /// The end-state fields of a [`TrialRecord`] (see there), measured by the simulator only.
@@ -165,6 +173,7 @@ impl TrialRecord {
             trajectory: m.trajectory,
             goal_fraction: end.goal_fraction,
             time_to_95_percent_in_goal_s: end.time_to_95_percent_in_goal_s,
+            formation: m.formation,
         }
     }
 }

@@ -1,0 +1,40 @@
+"""Formation scenarios from Python: per-robot targets, occupancy and the formation metrics."""
+
+import numpy as np
+import sph_swarm
+
+
+def test_simulation_exposes_targets_and_occupancy():
+    sim = sph_swarm.Simulation("formation_ring_pillar", "rvo-assign", seed=1)
+    targets = sim.targets
+    assert targets is not None and targets.shape == (20, 2)
+    # One distinct target per robot, on the ring of radius 0.2 m around (0.6, 0.45).
+    radii = np.hypot(targets[:, 0] - 0.6, targets[:, 1] - 0.45)
+    assert np.allclose(radii, 0.2, atol=1e-3)
+    assert len({tuple(t) for t in np.round(targets, 6)}) == 20
+    assert sim.occupancy == 0.0
+    for _ in range(50):
+        sim.step()
+    assert 0.0 <= sim.occupancy <= 1.0
+    rec = sim.record()
+    f = rec.formation
+    assert f is not None and f["unreachable_targets"] == 0
+    assert set(f) >= {"occupancy", "t90_s", "matched_error_mean_m", "hausdorff_m", "stuck_robots"}
+
+
+def test_navigation_has_no_formation():
+    sim = sph_swarm.Simulation("barricade", "sph-obs", seed=0)
+    assert sim.targets is None and sim.occupancy is None
+    sim.step()
+    assert sim.record().formation is None
+
+
+def test_run_trials_rows_carry_the_formation_means():
+    rows = sph_swarm.run_trials("formation_square_blocked", "sph-obs", trials=2)
+    f = rows.formation
+    assert f is not None
+    assert f["unreachable_targets"] > 0
+    assert 0.0 <= f["mean_occupancy"] <= 1.0
+    d = rows.to_dict()
+    assert d["mean_occupancy"] == f["mean_occupancy"]
+    assert all(r.formation is not None for r in rows.records)
