@@ -6,8 +6,8 @@ use crate::error::SimError;
 
 /// Names of the built-in scenarios, in the order of the paper (Table I fields, then the
 /// real-robot fields of Table II, then variants: the doorway, and Entry, Dense pillar and Pocket
-/// maze with 16 and 24 robots), then the formation fields of `scenarios/formation/` and the
-/// 8-robot formation of the virtual-cube demo.
+/// maze with 16 and 24 robots), then the formation fields of `scenarios/formation/` and an
+/// 8-robot formation under the toio profile.
 pub const BUILTIN_NAMES: &[&str] = &[
     "entry",
     "dense_pillar",
