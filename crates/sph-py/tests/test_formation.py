@@ -8,9 +8,10 @@ def test_simulation_exposes_targets_and_occupancy():
     sim = sph_swarm.Simulation("formation_ring_pillar", "rvo-assign", seed=1)
     targets = sim.targets
     assert targets is not None and targets.shape == (20, 2)
-    # One distinct target per robot, on the ring of radius 0.2 m around (0.6, 0.45).
+    # One distinct target per robot, on the ring of radius 0.2 m around (0.6, 0.45) (a 24-gon:
+    # its chords come within 0.2 (1 - cos(pi/24)) = 1.7 mm of the centre's circle).
     radii = np.hypot(targets[:, 0] - 0.6, targets[:, 1] - 0.45)
-    assert np.allclose(radii, 0.2, atol=1e-3)
+    assert np.all((radii <= 0.2 + 1e-6) & (radii >= 0.2 * np.cos(np.pi / 24) - 1e-6))
     assert len({tuple(t) for t in np.round(targets, 6)}) == 20
     assert sim.occupancy == 0.0
     for _ in range(50):
