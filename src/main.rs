@@ -14,6 +14,7 @@
 
 mod cli {
     pub mod fields;
+    pub mod formation;
     pub mod goal_plot;
     pub mod plot;
     pub mod progress;
