@@ -13,6 +13,7 @@
 //! - `toio`: scan for toio Core Cubes, encode commands and decode notifications by hand.
 
 mod cli {
+    pub mod bench;
     pub mod fields;
     pub mod formation;
     pub mod goal_plot;
@@ -50,7 +51,7 @@ enum Cmd {
     /// Generated fields: `fields generate` writes solvable scenario files.
     Fields(cli::fields::FieldsArgs),
     /// Controller step time against swarm size (paper Fig. 6).
-    Bench(cli::sim::BenchArgs),
+    Bench(cli::bench::BenchArgs),
     /// The fraction of robots in the goal against time, from results files (large swarms).
     GoalPlot(cli::goal_plot::GoalPlotArgs),
     /// Print a controller's default parameters as JSON (every field, with its value).
@@ -103,7 +104,7 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Suite(a) => cli::suite::run_suite(&a)?,
         Cmd::Scenarios(a) => cli::sim::run_scenarios(&a)?,
         Cmd::Fields(a) => cli::fields::run(&a)?,
-        Cmd::Bench(a) => cli::sim::run_bench(&a)?,
+        Cmd::Bench(a) => cli::bench::run_bench(&a)?,
         Cmd::GoalPlot(a) => cli::goal_plot::run(&a)?,
     }
     Ok(())

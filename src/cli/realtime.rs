@@ -5,7 +5,7 @@ use anyhow::{Context, Result, bail};
 use sph_core::registry::ControllerKind;
 use sph_sim::{ControllerSpec, Scenario, write_atomic};
 
-use super::sim::BenchArgs;
+use super::bench::BenchArgs;
 
 /// Run `--sim`: print a row per field and controller, and write them to `--json`.
 pub fn run(args: &BenchArgs, kinds: &[ControllerKind], pool: &rayon::ThreadPool) -> Result<()> {
