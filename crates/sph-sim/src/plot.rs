@@ -19,6 +19,46 @@ const BLUE: &str = "#1f4fd8";
 const RED: &str = "#e02020";
 const MAGENTA: &str = "#ff00ff";
 
+/// The line colours of the project's charts, one per series in order (matplotlib's
+/// "tab10" order).
+pub(crate) const SERIES_COLOURS: [&str; 7] =
+    ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"];
+
+/// The margins (left, right, top, bottom, px) and size (width, height, px) of a chart.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Frame {
+    pub l: f64,
+    pub r: f64,
+    pub t: f64,
+    pub b: f64,
+    pub pw: f64,
+    pub ph: f64,
+}
+
+impl Frame {
+    /// The plot box and the two axis labels (x below the box, y rotated on the left).
+    pub(crate) fn axes(&self, o: &mut String, font: &str, x_label: &str, y_label: &str) {
+        let Frame { l, r, t, b, pw, ph } = *self;
+        let _ = writeln!(
+            o,
+            r#"<rect x="{l}" y="{t}" width="{}" height="{}" fill="none" stroke="black"/>"#,
+            pw - l - r,
+            ph - t - b
+        );
+        let _ = writeln!(
+            o,
+            r#"<text x="{}" y="{}" {font} font-size="13" text-anchor="middle">{x_label}</text>"#,
+            (l + pw - r) / 2.0,
+            ph - 15.0
+        );
+        let _ = writeln!(
+            o,
+            r#"<text x="20" y="{0}" {font} font-size="13" text-anchor="middle" transform="rotate(-90 20 {0})">{y_label}</text>"#,
+            (t + ph - b) / 2.0
+        );
+    }
+}
+
 /// Fig. 4 for one trial: the scenario and `record`'s trajectories (the record must have been
 /// run with `record_trajectory`; without it only final positions and points are drawn).
 /// `title` goes above the field. `size_px` is the longer side of the field in pixels.
@@ -180,24 +220,8 @@ pub fn scaling_svg(series: &[Series], title: &str) -> String {
             fmt_pow(e)
         );
     }
-    let _ = writeln!(
-        o,
-        r#"<rect x="{l}" y="{t}" width="{}" height="{}" fill="none" stroke="black"/>"#,
-        pw - l - r,
-        ph - t - b
-    );
-    let _ = writeln!(
-        o,
-        r#"<text x="{}" y="{}" {font} font-size="13" text-anchor="middle">robots N</text>"#,
-        (l + pw - r) / 2.0,
-        ph - 15.0
-    );
-    let _ = writeln!(
-        o,
-        r#"<text x="20" y="{0}" {font} font-size="13" text-anchor="middle" transform="rotate(-90 20 {0})">median step time (s)</text>"#,
-        (t + ph - b) / 2.0
-    );
-    let colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"];
+    Frame { l, r, t, b, pw, ph }.axes(&mut o, font, "robots N", "median step time (s)");
+    let colours = SERIES_COLOURS;
     for (k, s) in series.iter().enumerate() {
         let c = colours[k % colours.len()];
         let pts: Vec<String> = s

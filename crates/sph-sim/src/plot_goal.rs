@@ -5,6 +5,7 @@
 use core::fmt::Write as _;
 
 use crate::batch::TableRow;
+use crate::plot::{Frame, SERIES_COLOURS};
 use crate::trial::{GOAL_FRACTION_EVERY, TrialRecord};
 
 /// One line of [`goal_fraction_svg`].
@@ -99,30 +100,14 @@ pub fn goal_fraction_svg(series: &[GoalSeries], title: &str) -> String {
             py(f) + 4.0
         );
     }
-    let _ = writeln!(
-        o,
-        r#"<rect x="{l}" y="{t}" width="{}" height="{}" fill="none" stroke="black"/>"#,
-        pw - l - r,
-        ph - t - b
-    );
+    Frame { l, r, t, b, pw, ph }.axes(&mut o, font, "simulated time (s)", "fraction of robots in the goal");
     let _ = writeln!(
         o,
         r#"<line x1="{l}" y1="{0:.1}" x2="{1}" y2="{0:.1}" stroke="black" stroke-dasharray="4 3"/>"#,
         py(0.95),
         pw - r
     );
-    let _ = writeln!(
-        o,
-        r#"<text x="{}" y="{}" {font} font-size="13" text-anchor="middle">simulated time (s)</text>"#,
-        (l + pw - r) / 2.0,
-        ph - 15.0
-    );
-    let _ = writeln!(
-        o,
-        r#"<text x="20" y="{0}" {font} font-size="13" text-anchor="middle" transform="rotate(-90 20 {0})">fraction of robots in the goal</text>"#,
-        (t + ph - b) / 2.0
-    );
-    let colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"];
+    let colours = SERIES_COLOURS;
     for (k, s) in series.iter().enumerate() {
         let c = colours[k % colours.len()];
         let pts: Vec<String> =

@@ -4,9 +4,8 @@
 
 use std::fmt::Write as _;
 
+use crate::plot::{Frame, SERIES_COLOURS};
 use crate::suite::SuiteSummary;
-
-const COLOURS: [&str; 7] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"];
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
@@ -55,23 +54,7 @@ pub fn reachability_svg(summary: &SuiteSummary, title: &str) -> String {
             py(v) + 4.0
         );
     }
-    let _ = writeln!(
-        o,
-        r#"<rect x="{l}" y="{t}" width="{:.1}" height="{}" fill="none" stroke="black"/>"#,
-        pw - l - r,
-        ph - t - b
-    );
-    let _ = writeln!(
-        o,
-        r#"<text x="20" y="{0}" {font} font-size="13" text-anchor="middle" transform="rotate(-90 20 {0})">reachability (95 % Wilson interval)</text>"#,
-        (t + ph - b) / 2.0
-    );
-    let _ = writeln!(
-        o,
-        r#"<text x="{:.1}" y="{}" {font} font-size="13" text-anchor="middle">family</text>"#,
-        (l + pw - r) / 2.0,
-        ph - 15.0
-    );
+    Frame { l, r, t, b, pw, ph }.axes(&mut o, font, "family", "reachability (95 % Wilson interval)");
     let nc = controllers.len().max(1) as f64;
     for (i, f) in families.iter().enumerate() {
         let x0 = l + slot * i as f64;
@@ -84,7 +67,7 @@ pub fn reachability_svg(summary: &SuiteSummary, title: &str) -> String {
         );
         for g in summary.by_family.iter().filter(|g| g.family.as_deref() == Some(f)) {
             let k = controllers.iter().position(|c| *c == g.controller).unwrap_or(0);
-            let c = COLOURS[k % COLOURS.len()];
+            let c = SERIES_COLOURS[k % SERIES_COLOURS.len()];
             let x = x0 + slot * (k as f64 + 0.5) / nc;
             let (y, lo, hi) = (py(g.success_rate), py(g.ci_low), py(g.ci_high));
             let _ = writeln!(
@@ -110,7 +93,7 @@ pub fn reachability_svg(summary: &SuiteSummary, title: &str) -> String {
         }
     }
     for (k, name) in controllers.iter().enumerate() {
-        let c = COLOURS[k % COLOURS.len()];
+        let c = SERIES_COLOURS[k % SERIES_COLOURS.len()];
         let ly = t + 16.0 + 18.0 * k as f64;
         let _ = writeln!(o, r#"<circle cx="{:.1}" cy="{ly}" r="4" fill="{c}"/>"#, pw - r + 20.0);
         let _ = writeln!(
