@@ -350,37 +350,30 @@ mod tests {
 
     /// Worse links than Table II's: 80 ms ± 40 ms (the tolerance's case) and 50 ms ± 0 (the
     /// compensation's: ζ stays at 0.4 there). With the link rule sph-obs reaches the goal on the
-    /// Dense pillar (seeds 15 and 8); with the settings before the rule (L_c = 2L + 17, 177
-    /// and 117 ms, ζ 0.4 fixed by the scenario, here a copy of the field that sets it)
-    /// it does not in the same time and records several times the points (the cascade of
-    /// false detections).
+    /// Dense pillar in every one of four trials, and sooner on average than with the settings
+    /// before the rule (L_c = 2L + 17, 177 and 117 ms, ζ 0.4 fixed by the scenario, here a copy
+    /// of the field that sets it), whose over-compensation records false detections (20
+    /// trials: 11.5 s and 19.4 s against 31.9 s and 34.8 s with one failure each; free-space
+    /// clearing forgets most of those points, so the old settings no longer fail outright).
     #[test]
     fn worse_links_succeed_with_the_link_rule() {
         let dir = std::env::temp_dir().join(format!("sph-toio-rule-old-{}", std::process::id()));
         // The shipped field with the fixed ζ 0.4, I_thr 3 of before the rule, as its own values.
         let fixed = "[controllers.sph-obs]\ndetector = { zeta = 0.4, threshold = 3.0 }\n";
         let file = pillar_with(&dir, "pillar_old.toml", fixed);
-        for (seed, latency, jitter, old_ms) in [("15", "80", "40", "177"), ("8", "50", "0", "117")] {
-            let link = ["--seed", seed, "--latency-ms", latency, "--jitter-ms", jitter];
+        // Mean time to the goal, a failure counted at the field's 100 s limit.
+        let mean_time = |row: &sph_sim::TableRow| {
+            row.records.iter().map(|r| r.time_to_goal_s.unwrap_or(100.0)).sum::<f64>()
+                / row.records.len() as f64
+        };
+        for (latency, jitter, old_ms) in [("80", "40", "177"), ("50", "0", "117")] {
+            let link = ["--trials", "4", "--latency-ms", latency, "--jitter-ms", jitter];
             let (_, row) = run_config("real_dense_pillar", "sph-obs", &link);
-            let rec = &row.records[0];
-            assert!(rec.success, "{latency} ± {jitter}: {} points", rec.collision_points.len());
-            // Measured 7.7 s and 17.9 s with the project's defaults (6.2 s and 6.9 s with the jam
-            // guard at 0.05 m): well inside the field's 100 s.
-            let t = rec.time_to_goal_s.unwrap();
-            assert!(t < 25.0, "{t}");
-
-            let limit = format!("{t}");
-            let old = [&link[..], &["--compensate-ms", old_ms, "--time-limit", &limit]].concat();
+            assert!(row.records.iter().all(|r| r.success), "{latency} ± {jitter}: {} of 4", row.successes);
+            let old = [&link[..], &["--compensate-ms", old_ms]].concat();
             let (_, before) = run_config(file.to_str().unwrap(), "sph-obs", &old);
-            let b = &before.records[0];
-            assert!(!b.success, "{latency} ± {jitter}");
-            assert!(
-                b.collision_points.len() > 3 * rec.collision_points.len(),
-                "{latency} ± {jitter}: before {} points, with the rule {} in {t} s",
-                b.collision_points.len(),
-                rec.collision_points.len()
-            );
+            let (t, t_old) = (mean_time(&row), mean_time(&before));
+            assert!(t < t_old, "{latency} ± {jitter}: {t} s with the rule, {t_old} s before it");
         }
         std::fs::remove_dir_all(&dir).ok();
     }

@@ -106,6 +106,70 @@ pub struct DetectorParams {
     /// Extension (not in the paper): the stagnation detector, see [`StagnationParams`].
     /// `None` (the paper): only the tracking gap of eq. 12 records points.
     pub stagnation: Option<StagnationParams>,
+    /// Extension (not in the paper): forget a gap point once a robot's body covers the place
+    /// its obstacle would be, see [`ClearingParams`]. `None` (the paper): points are kept.
+    pub clearing: Option<ClearingParams>,
+}
+
+/// Extension: free-space clearing of gap points.
+///
+/// **What.** A point of the tracking-gap detector (eq. 12) also stores its *witness*: the
+/// place its obstacle would be, `w = b + (r + depth) û` with `b` the detecting robot's body
+/// centre, `r` its cap radius ([`crate::sph::SphParams::robot_radius`]) and `û` the direction
+/// of the missing motion `v_cmd − v'` (the command's direction if the gap has none). Each
+/// cycle, a point whose witness lies inside a robot's body (body centre closer than `r`) is
+/// forgotten. Stagnation points have no witness: they mark where a robot hovers, not a solid.
+///
+/// **Why.** No obstacle can be where a robot's body is. At a wall, `û` points into the wall
+/// (a stall misses the command, a slide misses its normal part), so the witness lies `depth`
+/// behind the surface and no body reaches it. A robot pushed or blocked by a neighbour misses
+/// motion towards that neighbour, so the witness lies inside the neighbour's body or in the
+/// space the crowd keeps moving through: the false points a jostling crowd records (in the
+/// start area, inside the goal) are forgotten as soon as a body passes over them, while a
+/// wall's points stay (`docs/extensions.md` §7, measured there).
+///
+/// Cost: one grid query per robot per cycle over the witnesses (cells of side `r`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct ClearingParams {
+    /// How far beyond the detecting robot's cap surface the witness lies, m. Typical: a few
+    /// millimetres to a cap radius; default 0.0225, the cap radius: the witness is where the
+    /// centre of a robot touching the detecting one would be, so a pusher within ±29° of the
+    /// gap covers it at once, while at a wall it lies a cap radius behind the surface and a
+    /// gap leaning up to 60° from the wall's normal keeps it there (shallower witnesses lose
+    /// wall points under latency: `docs/extensions.md` §7).
+    pub depth: Real,
+}
+
+impl Default for ClearingParams {
+    fn default() -> Self {
+        ClearingParams { depth: 0.0225 }
+    }
+}
+
+impl ClearingParams {
+    /// Reject non-finite or out-of-range values, naming the field.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        check("detector.clearing.depth", self.depth, self.depth >= 0.0, ">= 0 m")
+    }
+
+    /// The witness of a gap detection by a robot with body centre `body` and cap radius
+    /// `radius`, commanded `cmd` and observed moving at `observed`: `None` when neither the gap
+    /// nor the command has a direction.
+    #[inline]
+    pub fn witness(&self, body: Vector, radius: Real, cmd: Vector, observed: Vector) -> Option<Vector> {
+        let gap = cmd - observed;
+        let (ng, nc) = (sqrt(gap.norm_squared()), sqrt(cmd.norm_squared()));
+        let u = if ng > 1e-6 {
+            gap / ng
+        } else if nc > 1e-6 {
+            cmd / nc
+        } else {
+            return None;
+        };
+        Some(body + u * (radius + self.depth))
+    }
 }
 
 /// Extension: detection of a robot that hovers in a local minimum of the potential.
@@ -131,8 +195,9 @@ pub struct DetectorParams {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
 pub struct StagnationParams {
-    /// Speed below which a robot counts as still, m/s. Typical 0.15–0.5 V_max; default 0.06
-    /// = ζ V_max (slower than the gap detector's tolerance).
+    /// Speed below which a robot counts as still, m/s. Typical 0.15–0.5 V_max; default 0.1 =
+    /// V_max / 2 (0.06 = ζ V_max until free-space clearing removed the crowd's false gap
+    /// points, which had filled pockets in its stead; measured in `docs/extensions.md` §7).
     pub speed: Real,
     /// Still cycles (Δt each) before a point is recorded. Typical 5–30; default 10 (1 s).
     pub cycles: Real,
@@ -150,11 +215,38 @@ pub struct StagnationParams {
     /// are held. Minima the obstacle term creates (the swarm in the Pocket maze's mouth, in
     /// front of a line of points) are unaffected (`docs/extensions.md` §2, measured there).
     pub near_points_only: bool,
+    /// Record only where the points hold the robot: a stagnation point is kept only if the
+    /// part of the last cycle's f_obs against the goal term f_pos is at least this fraction
+    /// of ‖f_pos‖ (dimensionless; `None`: any non-zero f_obs passes `near_points_only`).
+    /// Default 0.5: the points cancel at least half of the goal pull.
+    ///
+    /// Why: in a crowd packed round its goal the robots are held by their neighbours (f_pos
+    /// against f_sph and f_rep), and a few points nearby give every one of them a small f_obs;
+    /// without this test each records a virtual point per `cycles` and the crowd fills its own
+    /// goal with them. A minimum the points make is one where f_obs balances f_pos.
+    pub held_by_points: Option<Real>,
+    /// With one goal for the whole swarm, the free radius grows to the radius of the disc the
+    /// swarm covers at its rest density plus this margin, m: `max(free_radius, √(N m / (π ρ0))
+    /// + margin)` for N robots of mass m at rest density ρ0 (`None`: `free_radius` alone).
+    ///
+    /// Why: a swarm settled round its goal is a disc of that radius, and its outer robots are
+    /// still and far from the goal point by construction; with a fixed free radius every robot
+    /// beyond it records virtual points, and a crowd of a thousand fills its own goal with them.
+    /// Default 0.05 m (about a cap diameter): up to 16 robots at the default ρ0 = 288 m⁻²
+    /// (0.133 + 0.05 m) the radius stays `free_radius`; 1,000 robots get 1.10 m.
+    pub crowd_margin: Option<Real>,
 }
 
 impl Default for StagnationParams {
     fn default() -> Self {
-        StagnationParams { speed: 0.06, cycles: 10.0, free_radius: 0.2, near_points_only: true }
+        StagnationParams {
+            speed: 0.1,
+            cycles: 10.0,
+            free_radius: 0.2,
+            near_points_only: true,
+            held_by_points: Some(0.5),
+            crowd_margin: Some(0.05),
+        }
     }
 }
 
@@ -163,15 +255,55 @@ impl StagnationParams {
     pub fn validate(&self) -> Result<(), CoreError> {
         check("detector.stagnation.speed", self.speed, self.speed > 0.0, "> 0 m/s")?;
         check("detector.stagnation.cycles", self.cycles, self.cycles > 0.0, "> 0")?;
-        check("detector.stagnation.free_radius", self.free_radius, self.free_radius >= 0.0, ">= 0 m")
+        check("detector.stagnation.free_radius", self.free_radius, self.free_radius >= 0.0, ">= 0 m")?;
+        if let Some(h) = self.held_by_points {
+            check("detector.stagnation.held_by_points", h, (0.0..=1.0).contains(&h), "in [0, 1]")?;
+        }
+        if let Some(m) = self.crowd_margin {
+            check("detector.stagnation.crowd_margin", m, m >= 0.0, ">= 0 m")?;
+        }
+        Ok(())
+    }
+
+    /// The free radius for `n` robots of mass `mass` at rest density `rest_density`
+    /// ([`StagnationParams::crowd_margin`]); `single_target` is whether the swarm has one goal.
+    pub fn free_radius_for(&self, n: usize, mass: Real, rest_density: Real, single_target: bool) -> Real {
+        match self.crowd_margin {
+            Some(margin) if single_target && rest_density > 0.0 => {
+                let disc = sqrt(n as Real * mass / (crate::math::PI * rest_density));
+                self.free_radius.max(disc + margin)
+            }
+            _ => self.free_radius,
+        }
+    }
+
+    /// Whether a robot whose last obstacle term was `f_obs` and last goal term `f_pos` may
+    /// record a stagnation point ([`StagnationParams::near_points_only`],
+    /// [`StagnationParams::held_by_points`]).
+    #[inline(always)]
+    pub fn gate(&self, f_obs: Vector, f_pos: Vector) -> bool {
+        if self.near_points_only && f_obs == Vector::zeros() {
+            return false;
+        }
+        match self.held_by_points {
+            Some(frac) => -f_obs.dot(&f_pos) >= frac * f_pos.norm_squared(),
+            None => true,
+        }
     }
 }
 
 /// One stagnation update (see [`StagnationParams`]) for a robot with observed velocity
-/// `v_obs` at distance `d_goal` from its target. Returns whether a point is to be recorded.
+/// `v_obs` at distance `d_goal` from its target, with the free radius `free_radius`
+/// ([`StagnationParams::free_radius_for`]). Returns whether a point is to be recorded.
 #[inline(always)]
-pub fn update_stagnation(p: &StagnationParams, s: &mut DetectorState, v_obs: Vector, d_goal: Real) -> bool {
-    if d_goal <= p.free_radius {
+pub fn update_stagnation(
+    p: &StagnationParams,
+    s: &mut DetectorState,
+    v_obs: Vector,
+    d_goal: Real,
+    free_radius: Real,
+) -> bool {
+    if d_goal <= free_radius {
         s.stagnation = 0.0;
         return false;
     }
@@ -199,6 +331,7 @@ impl Default for DetectorParams {
             placement: PointPlacement::RobotCentre,
             jam_guard: None,
             stagnation: None,
+            clearing: None,
         }
     }
 }
@@ -216,6 +349,9 @@ impl DetectorParams {
         }
         if let Some(st) = &self.stagnation {
             st.validate()?;
+        }
+        if let Some(c) = &self.clearing {
+            c.validate()?;
         }
         Ok(())
     }
@@ -265,6 +401,11 @@ impl MemoryParams {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CollisionMemory {
     points: Vec<Vector>,
+    /// The witness of each point ([`ClearingParams`]), `None` for a point that is never
+    /// cleared.
+    witnesses: Vec<Option<Vector>>,
+    /// How many of `witnesses` are `Some`.
+    witnessed: usize,
     params: MemoryParams,
     /// Bumped whenever the point set changes.
     revision: u64,
@@ -273,11 +414,17 @@ pub struct CollisionMemory {
 impl CollisionMemory {
     /// An empty memory.
     pub fn new(params: MemoryParams) -> Self {
-        CollisionMemory { points: Vec::new(), params, revision: 0 }
+        CollisionMemory { points: Vec::new(), witnesses: Vec::new(), witnessed: 0, params, revision: 0 }
     }
 
     /// Store a point (subject to merging and the cap). Returns whether it was stored.
     pub fn insert(&mut self, c: Vector) -> bool {
+        self.insert_witnessed(c, None)
+    }
+
+    /// Store a point with the witness that clears it ([`ClearingParams`]; `None`: never
+    /// cleared), subject to merging and the cap. Returns whether it was stored.
+    pub fn insert_witnessed(&mut self, c: Vector, witness: Option<Vector>) -> bool {
         if let Some(r) = self.params.merge_radius {
             let r2 = r * r;
             if self.points.iter().any(|p| (p - c).norm_squared() < r2) {
@@ -288,10 +435,51 @@ impl CollisionMemory {
             && self.points.len() >= cap
         {
             self.points.remove(0);
+            if self.witnesses.remove(0).is_some() {
+                self.witnessed -= 1;
+            }
         }
         self.points.push(c);
+        self.witnesses.push(witness);
+        self.witnessed += usize::from(witness.is_some());
         self.revision += 1;
         true
+    }
+
+    /// The witness of each point, in the order of [`CollisionMemory::points`].
+    pub fn witnesses(&self) -> &[Option<Vector>] {
+        &self.witnesses
+    }
+
+    /// How many points have a witness.
+    pub fn witnessed(&self) -> usize {
+        self.witnessed
+    }
+
+    /// Forget the points `i` with `forget[i]` (a slice as long as the point list), keeping the
+    /// order of the rest. Returns how many were forgotten.
+    ///
+    /// # Panics
+    /// If `forget` is not as long as the point list.
+    pub fn forget(&mut self, forget: &[bool]) -> usize {
+        assert_eq!(forget.len(), self.points.len(), "one flag per point");
+        let before = self.points.len();
+        let mut k = 0;
+        self.points.retain(|_| {
+            k += 1;
+            !forget[k - 1]
+        });
+        let mut k = 0;
+        self.witnesses.retain(|_| {
+            k += 1;
+            !forget[k - 1]
+        });
+        let gone = before - self.points.len();
+        if gone > 0 {
+            self.witnessed = self.witnesses.iter().filter(|w| w.is_some()).count();
+            self.revision += 1;
+        }
+        gone
     }
 
     /// The stored points, oldest first, m.
@@ -307,6 +495,8 @@ impl CollisionMemory {
     /// Forget every point.
     pub fn clear(&mut self) {
         self.points.clear();
+        self.witnesses.clear();
+        self.witnessed = 0;
         self.revision += 1;
     }
 }

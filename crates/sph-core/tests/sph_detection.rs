@@ -57,7 +57,7 @@ fn stagnation_records_a_point_where_a_still_robot_hovers() {
     // A robot held still 0.6 m from its target, with a collision point 0.1 m ahead of it (so
     // the obstacle term acts on it).
     for cycles in [3.0, 10.0, 25.0] {
-        let params = stagnation_only(StagnationParams { cycles, ..Default::default() });
+        let params = stagnation_only(StagnationParams { cycles, held_by_points: None, ..Default::default() });
         let mut c = SphController::new(params, 1).unwrap();
         let wall = Vector::new(0.32, 0.2);
         c.add_collision_point(wall).unwrap();
@@ -95,7 +95,11 @@ fn stagnation_records_nothing_where_no_obstacle_term_acts() {
     // The same still robot in free space (held by, say, its neighbours): no phantom obstacle
     // with `near_points_only` (the default); a point after `cycles` without it.
     for (near_points_only, want) in [(true, None), (false, Some(10))] {
-        let params = stagnation_only(StagnationParams { near_points_only, ..Default::default() });
+        let params = stagnation_only(StagnationParams {
+            near_points_only,
+            held_by_points: None,
+            ..Default::default()
+        });
         let mut c = SphController::new(params, 1).unwrap();
         let robots = [RobotObservation::new(Vector::new(0.2, 0.2), 0.3)];
         let obs = Observation::new(&robots, Targets::Single(Vector::new(0.8, 0.2)));
@@ -106,6 +110,44 @@ fn stagnation_records_nothing_where_no_obstacle_term_acts() {
         );
         assert_eq!(c.collision_points().len(), usize::from(want.is_some()));
     }
+}
+
+/// `held_by_points`: a still robot records only where the points cancel at least that part of
+/// its goal pull. A point 0.3 m ahead barely acts on it; one 0.05 m ahead holds it.
+#[test]
+fn stagnation_records_only_where_the_points_hold_the_robot() {
+    let target = Vector::new(0.8, 0.2);
+    let robot = Vector::new(0.2, 0.2);
+    for (ahead, held, want) in [(0.3, Some(0.5), false), (0.3, None, true), (0.05, Some(0.5), true)] {
+        let params = stagnation_only(StagnationParams { held_by_points: held, ..Default::default() });
+        let mut c = SphController::new(params, 1).unwrap();
+        c.add_collision_point(robot + Vector::new(ahead, 0.0)).unwrap();
+        let robots = [RobotObservation::new(robot, 0.0)];
+        let obs = Observation::new(&robots, Targets::Single(target));
+        let mut out = [Command::default()];
+        c.step(&obs, &mut out).unwrap();
+        let f = c.force_terms()[0];
+        let share = -f.obstacle.dot(&f.position) / f.position.norm_squared();
+        assert!((share >= 0.5) == (ahead < 0.1), "point {ahead} m ahead cancels {share} of f_pos");
+        let hit = cycles_to_first_detection(&mut c, &obs, 40).is_some();
+        assert_eq!(hit, want, "point {ahead} m ahead, held_by_points {held:?}");
+    }
+}
+
+/// `crowd_margin`: with one goal, the free radius is at least the radius of the disc the
+/// swarm covers at its rest density plus the margin; with per-robot targets it is not.
+#[test]
+fn the_free_radius_follows_the_swarm_size() {
+    let st = StagnationParams::default();
+    let (m, rho) = (1.0, 288.0);
+    assert_eq!(st.free_radius_for(8, m, rho, true), st.free_radius);
+    assert_eq!(st.free_radius_for(16, m, rho, true), st.free_radius);
+    let r1000 = st.free_radius_for(1000, m, rho, true);
+    let disc = (1000.0 / (std::f32::consts::PI * rho)).sqrt();
+    assert!((r1000 - (disc + st.crowd_margin.unwrap())).abs() < 1e-5, "{r1000}");
+    assert_eq!(st.free_radius_for(1000, m, rho, false), st.free_radius);
+    let fixed = StagnationParams { crowd_margin: None, ..st };
+    assert_eq!(fixed.free_radius_for(1000, m, rho, true), st.free_radius);
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! input.
 
 use proptest::prelude::*;
-use sph_core::detector::{DetectorParams, GapMeasure, StagnationParams};
+use sph_core::detector::{ClearingParams, DetectorParams, GapMeasure, StagnationParams};
 use sph_core::prelude::*;
 
 fn all_finite(out: &[Command]) -> bool {
@@ -134,6 +134,7 @@ fn paper_and_default_differ_exactly_by_the_extensions() {
             gap: GapMeasure::Velocity,
             jam_guard: Some(0.075),
             stagnation: Some(StagnationParams::default()),
+            clearing: Some(ClearingParams::default()),
             ..p.detector
         },
         ..p

@@ -74,6 +74,17 @@ pub struct SphController {
     /// The memory revision that `point_grid` and the scan arrays `Scratch::point_x`/`point_y`
     /// were built for.
     pub(super) points_rev: Option<u64>,
+    /// The witnesses' cell grid (side r) of free-space clearing, rebuilt when the memory
+    /// changes.
+    pub(super) witness_grid: CellGrid,
+    /// The memory revision `witness_grid` and `witness_pos` were built for.
+    pub(super) witness_rev: Option<u64>,
+    /// Every point's witness in memory order (zero for a point without one), m.
+    pub(super) witness_pos: Vec<Vector>,
+    /// Clearing scratch: which points to forget this step, memory order.
+    pub(super) forget: Vec<bool>,
+    /// Number of points forgotten by free-space clearing so far.
+    pub(super) cleared: u64,
     /// Effective centre q_i of each robot this step (eq. 15), m.
     pub(super) centres: Vec<Vector>,
     /// ‖q_ref − q_i‖ of every robot this step, m (with the detector on: the stagnation
@@ -125,6 +136,11 @@ impl SphController {
             point_grid: CellGrid::new(),
             point_grid_on: false,
             points_rev: None,
+            witness_grid: CellGrid::new(),
+            witness_rev: None,
+            witness_pos: Vec::new(),
+            forget: Vec::new(),
+            cleared: 0,
             centres: Vec::new(),
             goal_distance: Vec::new(),
             heading_sin_cos: Vec::new(),
@@ -186,6 +202,17 @@ impl SphController {
     /// Number of detections so far (including merged ones that added no point).
     pub fn detections(&self) -> u64 {
         self.detections
+    }
+
+    /// The shared memory of collision points (points, witnesses, revision).
+    pub fn memory(&self) -> &CollisionMemory {
+        &self.memory
+    }
+
+    /// Number of points forgotten so far by free-space clearing
+    /// ([`crate::detector::ClearingParams`]).
+    pub fn cleared_points(&self) -> u64 {
+        self.cleared
     }
 
     /// The force terms of every robot in the last step (original order).
@@ -260,6 +287,8 @@ impl Controller for SphController {
         self.memory.clear();
         self.point_grid_on = false;
         self.points_rev = None;
+        self.witness_rev = None;
+        self.cleared = 0;
         self.detections = 0;
         let s = &mut self.scratch;
         for v in [&mut s.pos_x, &mut s.pos_y, &mut s.density, &mut s.pressure] {

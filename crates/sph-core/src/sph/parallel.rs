@@ -176,7 +176,8 @@ impl SphController {
         self.plan_chunks(count);
         self.build_pairs_par();
         self.density_par(count);
-        self.record_detections(&obs.targets);
+        self.record_detections(obs);
+        self.clear_covered(obs);
         self.refresh_points();
         self.stress_par(count);
         self.force_par(count);
@@ -213,6 +214,7 @@ impl SphController {
                     .for_each(|((d, q), &g)| dist(d, q, g)),
             }
         }
+        let free = self.free_radius(&obs.targets);
         let (centres, d_goal, terms) = (&self.centres, &self.goal_distance, &self.terms);
         self.detector_states
             .par_iter_mut()
@@ -227,7 +229,8 @@ impl SphController {
                     obs.is_active(i),
                     centres[i],
                     d_goal[i],
-                    terms[i].obstacle,
+                    &terms[i],
+                    free,
                 )
             });
         if let Some(c) = p.circulation {

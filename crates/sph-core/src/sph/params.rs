@@ -3,7 +3,7 @@
 
 use alloc::vec::Vec;
 
-use crate::detector::{DetectorParams, GapMeasure, MemoryParams, StagnationParams};
+use crate::detector::{ClearingParams, DetectorParams, GapMeasure, MemoryParams, StagnationParams};
 use crate::error::{CoreError, check};
 use crate::kernel::{CutoffRule, Kernel};
 use crate::kinematics::DiffDrive;
@@ -70,11 +70,13 @@ impl CirculationParams {
 /// dimensional analysis (h = 0.06 m) fails the Barricade: a wide kernel makes a line of
 /// collision points act as one source, so the swarm flows round it.
 ///
-/// [`SphParams::default`] switches on four extensions that [`SphParams::paper`] leaves off
+/// [`SphParams::default`] switches on the extensions that [`SphParams::paper`] leaves off
 /// (`docs/extensions.md`): slide detection ([`crate::detector::GapMeasure::Velocity`]), the
 /// jam guard ([`DetectorParams::jam_guard`], 0.075 m), the stagnation detector
-/// ([`crate::detector::StagnationParams`]) and the goal horizon ([`SphParams::goal_horizon`]).
-/// The gains are the same in both.
+/// ([`crate::detector::StagnationParams`]), free-space clearing
+/// ([`crate::detector::ClearingParams`]), the goal horizon ([`SphParams::goal_horizon`]) and
+/// the crowd-weighted repulsion ([`SphParams::repulsion_density`]). The gains are the same in
+/// both.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
@@ -186,6 +188,7 @@ impl Default for SphParams {
                 gap: GapMeasure::Velocity,
                 jam_guard: Some(0.075),
                 stagnation: Some(StagnationParams::default()),
+                clearing: Some(ClearingParams::default()),
                 ..DetectorParams::default()
             },
             memory: MemoryParams::default(),

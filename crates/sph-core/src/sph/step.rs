@@ -53,8 +53,8 @@ pub(super) struct RobotDetect<'a> {
 
 impl RobotDetect<'_> {
     /// The detector integrals (eq. 11–12) and the stagnation detector for one robot at
-    /// effective centre `q`, `d_goal` from its target, whose last obstacle term was
-    /// `last_obstacle`; an inactive robot is reset.
+    /// effective centre `q`, `d_goal` from its target, whose force terms of the last cycle were
+    /// `last`, with the stagnation free radius `free_radius`; an inactive robot is reset.
     #[inline(always)]
     pub(super) fn update(
         self,
@@ -62,7 +62,8 @@ impl RobotDetect<'_> {
         active: bool,
         q: Vector,
         d_goal: Real,
-        last_obstacle: Vector,
+        last: &ForceTerms,
+        free_radius: Real,
     ) {
         if active {
             let first = self.state.prev_q.is_none();
@@ -72,8 +73,8 @@ impl RobotDetect<'_> {
             if let Some(st) = &p.detector.stagnation
                 && p.detector.enabled
                 && !first
-                && detector::update_stagnation(st, self.state, v, d_goal)
-                && (!st.near_points_only || last_obstacle != Vector::zeros())
+                && detector::update_stagnation(st, self.state, v, d_goal, free_radius)
+                && st.gate(last.obstacle, last.position)
             {
                 *self.hits |= HIT_STAGNATION;
             }
@@ -93,7 +94,8 @@ impl SphController {
         self.observe(obs);
         let count = self.sort_into_slots(obs);
         self.pass_density(count, level);
-        self.record_detections(&obs.targets);
+        self.record_detections(obs);
+        self.clear_covered(obs);
         self.refresh_points();
         self.pass_stress(count);
         self.pass_force(count);
@@ -132,6 +134,7 @@ impl SphController {
                     .for_each(|((d, q), &g)| dist(d, q, g)),
             }
         }
+        let free = self.free_radius(&obs.targets);
         for i in 0..n {
             let r = RobotDetect {
                 state: &mut self.detector_states[i],
@@ -139,7 +142,7 @@ impl SphController {
                 observed: &mut self.observed_velocity[i],
                 hits: &mut self.hits[i],
             };
-            r.update(&p, obs.is_active(i), self.centres[i], self.goal_distance[i], self.terms[i].obstacle);
+            r.update(&p, obs.is_active(i), self.centres[i], self.goal_distance[i], &self.terms[i], free);
         }
         if let Some(c) = p.circulation {
             for i in 0..n {
@@ -147,6 +150,16 @@ impl SphController {
                 engage(&c, &mut self.circulation[i], self.terms[i].obstacle, to_goal, self.hits[i] != 0);
             }
         }
+    }
+
+    /// The stagnation detector's free radius for this step's targets
+    /// ([`crate::detector::StagnationParams::free_radius_for`]; 0 without the detector).
+    #[inline(always)]
+    pub(super) fn free_radius(&self, targets: &Targets<'_>) -> Real {
+        let p = &self.params;
+        p.detector.stagnation.map_or(0.0, |st| {
+            st.free_radius_for(self.n, p.mass, p.rest_density, matches!(targets, Targets::Single(_)))
+        })
     }
 
     /// Sort the active robots into cell order and fill the slot arrays; returns their count.
@@ -201,7 +214,8 @@ impl SphController {
     /// motion into the wall, where no robot is. With one goal for the whole swarm this guard
     /// is off, so navigation keeps its numbers.
     #[inline(always)]
-    pub(super) fn record_detections(&mut self, targets: &Targets<'_>) {
+    pub(super) fn record_detections(&mut self, obs: &Observation<'_>) {
+        let targets = &obs.targets;
         let p = self.params;
         for i in 0..self.n {
             if self.hits[i] == 0 {
@@ -236,7 +250,52 @@ impl SphController {
                 continue;
             }
             self.detections += 1;
-            self.memory.insert(detector::place(&p.detector, self.centres[i], cmd));
+            let at = detector::place(&p.detector, self.centres[i], cmd);
+            let witness = p.detector.clearing.and_then(|c| {
+                c.witness(obs.robots[i].position, p.robot_radius, cmd, self.observed_velocity[i])
+            });
+            self.memory.insert_witnessed(at, witness);
+        }
+    }
+
+    /// Free-space clearing ([`crate::detector::ClearingParams`]): forget every gap point whose
+    /// witness lies inside an active robot's body (body centre closer than the cap radius).
+    /// The robots are visited in index order and the memory keeps the order of the rest, so the
+    /// result does not depend on the thread count.
+    #[inline(always)]
+    pub(super) fn clear_covered(&mut self, obs: &Observation<'_>) {
+        if self.params.detector.clearing.is_none() || self.memory.witnessed() == 0 {
+            return;
+        }
+        let r = self.params.robot_radius;
+        if self.witness_rev != Some(self.memory.revision()) {
+            self.witness_pos.clear();
+            self.witness_pos.extend(self.memory.witnesses().iter().map(|w| w.unwrap_or_else(Vector::zeros)));
+            let ws = self.memory.witnesses();
+            self.witness_grid.build(&self.witness_pos, r, |k| ws[k].is_some());
+            self.witness_rev = Some(self.memory.revision());
+        }
+        self.forget.clear();
+        self.forget.resize(self.witness_pos.len(), false);
+        let mut any = false;
+        let order = self.witness_grid.order();
+        for (i, robot) in obs.robots.iter().enumerate() {
+            if !obs.is_active(i) {
+                continue;
+            }
+            let b = robot.position;
+            for (lo, hi) in self.witness_grid.candidate_ranges(&b) {
+                for &k in &order[lo as usize..hi as usize] {
+                    let k = k as usize;
+                    if (self.witness_pos[k] - b).norm_squared() < r * r {
+                        self.forget[k] = true;
+                        any = true;
+                    }
+                }
+            }
+        }
+        if any {
+            self.cleared += self.memory.forget(&self.forget) as u64;
         }
     }
 
