@@ -34,7 +34,8 @@ pub struct TrialRecord {
     pub path_length_m: Vec<f64>,
     /// Mean of `path_length_m`, m.
     pub mean_path_length_m: f64,
-    /// Number of collision points the controller inferred (`collision_points().len()`).
+    /// Number of collision points the controller holds at the end of the trial
+    /// (`collision_points().len()`; points forgotten by free-space clearing are not counted).
     pub collision_points_detected: usize,
     /// The inferred collision points, m.
     pub collision_points: Vec<[Real; 2]>,
