@@ -14,6 +14,7 @@ struct Record {
     terms: Vec<u32>,
     points: Vec<u32>,
     detections: u64,
+    cleared: u64,
 }
 
 fn bits(v: &Vector) -> [u32; 2] {
@@ -77,6 +78,7 @@ fn run(n: usize, steps: usize, threads: usize, params: SphParams) -> Vec<Record>
                     .collect(),
                 points: c.collision_points().iter().flat_map(bits).collect(),
                 detections: c.detections(),
+                cleared: c.cleared_points(),
             });
         }
         records
@@ -111,6 +113,15 @@ fn ten_thousand_robots_same_bits_at_one_two_and_three_threads() {
 #[test]
 fn hundred_thousand_robots_same_bits_at_one_two_and_three_threads() {
     same_bits_at_every_thread_count(100_000, 2);
+}
+
+#[test]
+fn clearing_same_bits_at_one_two_and_three_threads() {
+    // Free-space clearing runs between the detections and the obstacle pass; the slowed robots'
+    // gap points have witnesses ahead of them, which they then cover.
+    let one = run(2_000, 24, 1, SphParams::default());
+    assert!(one.last().is_some_and(|r| r.cleared > 0), "some point must have been cleared");
+    same_bits_with(2_000, 24, SphParams::default());
 }
 
 #[test]
