@@ -28,7 +28,7 @@ fn bench(c: &mut Criterion) {
     for n in [100usize, 1000] {
         let (robots, targets) = swarm(n);
         g.bench_function(format!("hungarian_{n}"), |b| {
-            b.iter(|| assign(black_box(&robots), black_box(&targets)))
+            b.iter(|| assign(black_box(&robots), black_box(&targets)).expect("finite positions"))
         });
     }
     g.finish();

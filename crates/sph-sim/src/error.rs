@@ -32,6 +32,9 @@ pub enum SimError {
     /// A scenario name that is neither a built-in nor an existing `.toml` file.
     #[error("unknown scenario `{0}`: expected a built-in name ({names}) or a path to a .toml file", names = crate::scenario::BUILTIN_NAMES.join(", "))]
     UnknownScenario(String),
+    /// The robot–target matching of a formation could not be made.
+    #[error("formation matching: {0}")]
+    Assignment(#[from] crate::formation::assign::AssignError),
     /// A robot profile name that is not known.
     #[error("unknown robot profile `{0}`: expected `ideal` or `toio`")]
     UnknownProfile(String),

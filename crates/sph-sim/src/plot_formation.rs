@@ -47,7 +47,7 @@ pub fn formation_svg(
     let robots: Vec<_> = record.final_positions.iter().map(|p| na_from_array(*p)).collect();
     if reachable.len() <= robots.len() {
         let t: Vec<_> = reachable.iter().map(|p| na_from_array(*p)).collect();
-        for (j, &i) in match_targets(&t, &robots).iter().enumerate() {
+        for (j, &i) in match_targets(&t, &robots)?.iter().enumerate() {
             let (a, b) = (reachable[j], record.final_positions[i]);
             let _ = writeln!(
                 o,

@@ -90,16 +90,20 @@ fn hungarian_assignment_is_the_optimal_one_and_fixed_keeps_index_order() {
     // Robots sitting on the targets in reverse order get exactly those targets.
     let obs: Vec<_> =
         pts.iter().rev().map(|p| sph_core::controller::RobotObservation::new(*p, 0.0)).collect();
-    assert!(f.update_assignment(0, &obs));
+    assert!(f.update_assignment(0, &obs).unwrap());
     assert_eq!(f.assignment(), &[5, 4, 3, 2, 1, 0]);
-    assert!(!f.update_assignment(10, &obs), "hungarian solves once");
+    assert!(!f.update_assignment(10, &obs).unwrap(), "hungarian solves once");
     let s = Scenario::from_toml_str(&free_field(6, "fixed"), "f.toml").unwrap();
     let mut f = FormationRun::new(&s).unwrap();
-    assert!(!f.update_assignment(0, &obs));
+    assert!(!f.update_assignment(0, &obs).unwrap());
     assert_eq!(f.assignment(), &[0, 1, 2, 3, 4, 5]);
     let s = Scenario::from_toml_str(&free_field(6, "dynamic"), "d.toml").unwrap();
     let mut f = FormationRun::new(&s).unwrap();
-    assert!(f.update_assignment(0, &obs) && !f.update_assignment(5, &obs) && f.update_assignment(10, &obs));
+    assert!(
+        f.update_assignment(0, &obs).unwrap()
+            && !f.update_assignment(5, &obs).unwrap()
+            && f.update_assignment(10, &obs).unwrap()
+    );
 }
 
 /// The neighbour guard: robots with their own targets, crossing each other's paths in free

@@ -1,77 +1,211 @@
-//! Optimal matching of robots and targets on squared distance, solved by
-//! `pathfinding`'s Kuhn–Munkres (Hungarian) algorithm.
+//! Optimal matching of robots and targets on squared distance, solved by `lsap` (a port of
+//! scipy's `linear_sum_assignment`: shortest augmenting paths on f64 costs).
 //!
-//! The solver works on integers: each squared distance is scaled so that the largest of the
-//! matrix becomes [`WEIGHT_SCALE`] (2⁴⁰) and rounded, a resolution of 2⁻⁴⁰ ≈ 9.1·10⁻¹³ of the
-//! largest squared distance (under 10⁻¹² m² in a 1 m field); matchings whose sums differ by
-//! less than `n` such steps may be taken for one another. Sums stay far inside `i64`
-//! (`n · 2⁴⁰` for the [`MAX_FORMATION_ROBOTS`](super::MAX_FORMATION_ROBOTS) robots is under 2⁵²).
+//! A square problem is first put in an *affine gauge* (docs/formation.md, "Assignment"): the
+//! solver is handed `c_ij − u_i − v_j` instead of the squared distance `c_ij`, where `u` and
+//! `v` are the dual potentials of the optimal transport between two Gaussians fitted to the
+//! robots and the targets. Subtracting a term per robot and a term per target changes every
+//! full matching's sum by the same constant, so the optimal matching is the same one; but the
+//! gauged costs are near zero along the optimal matching already, and the solver's augmenting
+//! paths stay short (1,000 robots: about 12× faster than on the raw squared distances).
 
-use pathfinding::kuhn_munkres::kuhn_munkres_min;
-use pathfinding::matrix::Matrix;
+use nalgebra::{Matrix2, Vector2};
 use sph_core::math::Vector;
 
-/// The integer the largest squared distance of a matrix is scaled to (2⁴⁰).
-pub const WEIGHT_SCALE: f64 = (1u64 << 40) as f64;
+/// Why no matching was made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum AssignError {
+    /// A position is NaN or infinite, so its distances are undefined.
+    #[error("{set}[{index}] is not a finite position")]
+    NonFinite {
+        /// `robots` or `targets`.
+        set: &'static str,
+        /// Its index.
+        index: usize,
+    },
+    /// The counts do not allow a matching of the kind asked for.
+    #[error("{robots} robots cannot be matched to {targets} targets: {expected}")]
+    Counts {
+        /// Robots given.
+        robots: usize,
+        /// Targets given.
+        targets: usize,
+        /// What the call needs.
+        expected: &'static str,
+    },
+    /// The solver found no matching (it cannot happen for finite costs).
+    #[error("the assignment solver found no matching")]
+    Solver,
+}
+
+/// The largest ratio of the gauge map's two stretches (its eigenvalues). A flatter fit (a
+/// shape on one line, robots in one row) is clamped to it, which keeps the gauged costs
+/// within f64's resolution of the squared distances; the gauge stays exact, only less tight.
+const MAX_STRETCH_RATIO: f64 = 1.0e3;
 
 /// The matching of `robots` to `targets` (equal counts) with the least sum of squared
 /// distances: `out[i]` is robot `i`'s target.
 ///
-/// Translating or scaling (by a positive factor) one point set leaves the optimal matching
-/// unchanged (Σ|a·rᵢ + b − t_σ(i)|² differs from a constant by −2a Σ rᵢ·t_σ(i) only, as
-/// Σ|rᵢ − t_σ(i)|² does), so the robots are first mapped onto the targets' centroid and
-/// spread: the solver then meets nearly matched sets, which it solves in far fewer augmenting
-/// steps than a swarm still across the field (docs/formation.md: about 20× at 1,000 robots).
+/// Matchings whose sums differ by less than f64 rounding of the gauged costs (about 10⁻¹³ of
+/// the sum) may be taken for one another.
 ///
-/// # Panics
-/// If the counts differ (callers check them).
-pub fn assign(robots: &[Vector], targets: &[Vector]) -> Vec<usize> {
+/// # Errors
+/// [`AssignError::Counts`] when the counts differ; [`AssignError::NonFinite`] for a NaN or
+/// infinite position.
+///
+/// # Example
+/// ```
+/// use sph_core::math::Vector;
+/// use sph_sim::formation::assign::assign;
+///
+/// let robots = [Vector::new(0.0, 0.0), Vector::new(0.0, 1.0)];
+/// let targets = [Vector::new(1.0, 1.0), Vector::new(1.0, 0.0)];
+/// assert_eq!(assign(&robots, &targets)?, vec![1, 0]);
+/// # Ok::<(), sph_sim::formation::assign::AssignError>(())
+/// ```
+pub fn assign(robots: &[Vector], targets: &[Vector]) -> Result<Vec<usize>, AssignError> {
     let n = robots.len();
-    assert_eq!(n, targets.len(), "one target per robot");
-    if n == 0 {
-        return Vec::new();
+    if n != targets.len() {
+        return Err(AssignError::Counts {
+            robots: n,
+            targets: targets.len(),
+            expected: "one target per robot",
+        });
     }
-    let centroid = |v: &[Vector]| {
-        let (sx, sy) = v.iter().fold((0.0f64, 0.0f64), |a, p| (a.0 + p.x as f64, a.1 + p.y as f64));
-        (sx / n as f64, sy / n as f64)
-    };
-    let spread = |v: &[Vector], c: (f64, f64)| {
-        (v.iter().map(|p| (p.x as f64 - c.0).powi(2) + (p.y as f64 - c.1).powi(2)).sum::<f64>() / n as f64)
-            .sqrt()
-    };
-    let (cr, ct) = (centroid(robots), centroid(targets));
-    let (sr, st) = (spread(robots, cr), spread(targets, ct));
-    let k = if sr > 0.0 && st > 0.0 { st / sr } else { 1.0 };
-    let mapped: Vec<(f64, f64)> =
-        robots.iter().map(|p| (ct.0 + k * (p.x as f64 - cr.0), ct.1 + k * (p.y as f64 - cr.1))).collect();
-    let t: Vec<(f64, f64)> = targets.iter().map(|p| (p.x as f64, p.y as f64)).collect();
-    let (_, out) = kuhn_munkres_min(&weights(&mapped, &t));
-    out
+    let r = finite(robots, "robots")?;
+    let t = finite(targets, "targets")?;
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let gauge = AffineGauge::fit(&r, &t);
+    let mapped: Vec<Vector2<f64>> = r.iter().map(|&p| gauge.map(p)).collect();
+    let mut cost = Vec::with_capacity(n * n);
+    for p in &mapped {
+        cost.extend(t.iter().map(|&q| gauge.reduced(*p, q)));
+    }
+    solve(n, n, cost)
 }
 
 /// The matching of every target to a distinct robot (`targets.len() ≤ robots.len()`) with the
-/// least sum of squared distances: `out[j]` is target `j`'s robot. The evaluator's matching
-/// (no change of coordinates: with fewer targets than robots the sum depends on which robots
-/// are left out).
+/// least sum of squared distances: `out[j]` is target `j`'s robot. The evaluator's matching,
+/// on the raw squared distances: with robots left over, a term per robot would change which
+/// robots are left out, so no gauge is applied.
 ///
-/// # Panics
-/// If there are more targets than robots (callers check it).
-pub fn match_targets(targets: &[Vector], robots: &[Vector]) -> Vec<usize> {
-    assert!(targets.len() <= robots.len(), "at most one target per robot");
-    if targets.is_empty() {
-        return Vec::new();
+/// # Errors
+/// [`AssignError::Counts`] when there are more targets than robots;
+/// [`AssignError::NonFinite`] for a NaN or infinite position.
+pub fn match_targets(targets: &[Vector], robots: &[Vector]) -> Result<Vec<usize>, AssignError> {
+    if targets.len() > robots.len() {
+        return Err(AssignError::Counts {
+            robots: robots.len(),
+            targets: targets.len(),
+            expected: "at most one target per robot",
+        });
     }
-    let t: Vec<(f64, f64)> = targets.iter().map(|p| (p.x as f64, p.y as f64)).collect();
-    let r: Vec<(f64, f64)> = robots.iter().map(|p| (p.x as f64, p.y as f64)).collect();
-    kuhn_munkres_min(&weights(&t, &r)).1
+    let t = finite(targets, "targets")?;
+    let r = finite(robots, "robots")?;
+    if t.is_empty() {
+        return Ok(Vec::new());
+    }
+    let mut cost = Vec::with_capacity(t.len() * r.len());
+    for p in &t {
+        cost.extend(r.iter().map(|q| (p - q).norm_squared()));
+    }
+    solve(t.len(), r.len(), cost)
 }
 
-/// Rows `a`, columns `b`: squared distances scaled to integers (the module's resolution).
-fn weights(a: &[(f64, f64)], b: &[(f64, f64)]) -> Matrix<i64> {
-    let d2 = |p: (f64, f64), q: (f64, f64)| (p.0 - q.0).powi(2) + (p.1 - q.1).powi(2);
-    let max = a.iter().flat_map(|&p| b.iter().map(move |&q| d2(p, q))).fold(0.0f64, f64::max);
-    let scale = if max > 0.0 { WEIGHT_SCALE / max } else { 0.0 };
-    Matrix::from_fn(a.len(), b.len(), |(i, j)| (d2(a[i], b[j]) * scale).round() as i64)
+/// Rows `0..nr` to columns of the row-major `cost` (`nr ≤ nc`): `out[i]` is row `i`'s column.
+fn solve(nr: usize, nc: usize, cost: Vec<f64>) -> Result<Vec<usize>, AssignError> {
+    let (rows, cols) = lsap::solve(nr, nc, &cost, false).map_err(|_| AssignError::Solver)?;
+    let mut out = vec![usize::MAX; nr];
+    for (i, j) in rows.into_iter().zip(cols) {
+        out[i] = j;
+    }
+    if out.contains(&usize::MAX) {
+        return Err(AssignError::Solver);
+    }
+    Ok(out)
+}
+
+fn finite(v: &[Vector], set: &'static str) -> Result<Vec<Vector2<f64>>, AssignError> {
+    v.iter()
+        .enumerate()
+        .map(|(index, p)| {
+            let q = Vector2::new(p.x as f64, p.y as f64);
+            if q.x.is_finite() && q.y.is_finite() {
+                Ok(q)
+            } else {
+                Err(AssignError::NonFinite { set, index })
+            }
+        })
+        .collect()
+}
+
+/// The optimal transport between two Gaussians, `T(x) = m_t + A (x − m_r)` with `A` symmetric
+/// positive definite: `A = Σ_r^{-1/2} (Σ_r^{1/2} Σ_t Σ_r^{1/2})^{1/2} Σ_r^{-1/2}`, the fitted
+/// means `m` and covariances `Σ` of robots and targets.
+///
+/// For any symmetric positive definite `A`, `T` is the gradient of the convex
+/// `φ(x) = ½ (x − m_r)ᵀA(x − m_r) + m_t·x`, and
+/// `|x − y|² − (|x|² − 2φ(x)) − (|y|² − 2φ*(y)) = (y − T(x))ᵀ A⁻¹ (y − T(x))`: the gauged cost
+/// is the squared distance less a robot term and a target term, whatever the fit.
+struct AffineGauge {
+    m_r: Vector2<f64>,
+    m_t: Vector2<f64>,
+    a: Matrix2<f64>,
+    a_inv: Matrix2<f64>,
+}
+
+impl AffineGauge {
+    fn fit(r: &[Vector2<f64>], t: &[Vector2<f64>]) -> Self {
+        let (m_r, s_r) = moments(r);
+        let (m_t, s_t) = moments(t);
+        // A floor on both covariances (m²) keeps the square roots defined for robots on one
+        // point or a shape on one line: 10⁻⁹ of the larger spread, or 10⁻¹² m² for none.
+        let floor = 1.0e-9 * (s_r.trace() + s_t.trace()) + 1.0e-12;
+        let s_r = s_r + Matrix2::identity() * floor;
+        let s_t = s_t + Matrix2::identity() * floor;
+        let h = spd_power(s_r, 0.5);
+        let h_inv = spd_power(s_r, -0.5);
+        let a = clamp_ratio(h_inv * spd_power(h * s_t * h, 0.5) * h_inv);
+        let a_inv = spd_power(a, -1.0);
+        AffineGauge { m_r, m_t, a, a_inv }
+    }
+
+    fn map(&self, x: Vector2<f64>) -> Vector2<f64> {
+        self.m_t + self.a * (x - self.m_r)
+    }
+
+    fn reduced(&self, mapped: Vector2<f64>, y: Vector2<f64>) -> f64 {
+        let w = y - mapped;
+        w.dot(&(self.a_inv * w))
+    }
+}
+
+/// Mean and covariance (population) of a non-empty point set.
+fn moments(v: &[Vector2<f64>]) -> (Vector2<f64>, Matrix2<f64>) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<Vector2<f64>>() / n;
+    let s = v.iter().map(|p| (p - m) * (p - m).transpose()).sum::<Matrix2<f64>>() / n;
+    (m, s)
+}
+
+/// `M^p` of a symmetric positive definite 2×2 matrix (eigenvalues floored at the smallest
+/// positive normal f64, so a rounding-level negative one cannot make it undefined).
+fn spd_power(m: Matrix2<f64>, p: f64) -> Matrix2<f64> {
+    let e = (0.5 * (m + m.transpose())).symmetric_eigen();
+    let d = Matrix2::from_diagonal(&e.eigenvalues.map(|l| l.max(f64::MIN_POSITIVE).powf(p)));
+    e.eigenvectors * d * e.eigenvectors.transpose()
+}
+
+/// The same eigenvectors, with the smaller eigenvalue raised to at least the larger over
+/// [`MAX_STRETCH_RATIO`].
+fn clamp_ratio(m: Matrix2<f64>) -> Matrix2<f64> {
+    let e = (0.5 * (m + m.transpose())).symmetric_eigen();
+    let top = e.eigenvalues.max().max(f64::MIN_POSITIVE);
+    let d = Matrix2::from_diagonal(&e.eigenvalues.map(|l| l.max(top / MAX_STRETCH_RATIO)));
+    e.eigenvectors * d * e.eigenvectors.transpose()
 }
 
 #[cfg(test)]
@@ -79,8 +213,14 @@ mod tests {
     use super::*;
     use sph_core::rng::SplitMix64;
 
+    /// The squared distance in f64 (as the solver sees it; f32 rounding would hide the
+    /// differences the tests look for).
+    fn d2(p: &Vector, q: &Vector) -> f64 {
+        (p.x as f64 - q.x as f64).powi(2) + (p.y as f64 - q.y as f64).powi(2)
+    }
+
     fn cost(robots: &[Vector], targets: &[Vector], a: &[usize]) -> f64 {
-        robots.iter().zip(a).map(|(r, &j)| (r - targets[j]).norm_squared() as f64).sum()
+        robots.iter().zip(a).map(|(r, &j)| d2(r, &targets[j])).sum()
     }
 
     /// Every permutation of a small set, by Heap's algorithm.
@@ -108,6 +248,20 @@ mod tests {
         best
     }
 
+    fn is_permutation(a: &[usize]) -> bool {
+        let mut seen = a.to_vec();
+        seen.sort_unstable();
+        seen == (0..a.len()).collect::<Vec<_>>()
+    }
+
+    /// The optimum on the raw squared distances, by the same solver with no gauge.
+    fn ungauged(robots: &[Vector], targets: &[Vector]) -> f64 {
+        let n = robots.len();
+        let cost: Vec<f64> = robots.iter().flat_map(|r| targets.iter().map(move |t| d2(r, t))).collect();
+        let (rows, cols) = lsap::solve(n, n, &cost, false).unwrap();
+        rows.iter().zip(&cols).map(|(&i, &j)| cost[i * n + j]).sum()
+    }
+
     #[test]
     fn assignment_is_optimal_and_a_permutation() {
         let mut rng = SplitMix64::new(5);
@@ -117,13 +271,64 @@ mod tests {
                 (0..n).map(|_| Vector::new(rng.uniform(0.0, 0.3), rng.uniform(0.0, 0.9))).collect();
             let targets: Vec<Vector> =
                 (0..n).map(|_| Vector::new(rng.uniform(0.5, 0.9), rng.uniform(0.2, 0.7))).collect();
-            let a = assign(&robots, &targets);
-            let mut seen = a.clone();
-            seen.sort_unstable();
-            assert_eq!(seen, (0..n).collect::<Vec<_>>());
+            let a = assign(&robots, &targets).unwrap();
+            assert!(is_permutation(&a));
             let best = best_by_brute_force(&robots, &targets);
             assert!(cost(&robots, &targets, &a) <= best * (1.0 + 1e-9) + 1e-12, "trial {trial}");
         }
+    }
+
+    /// The gauge changes the solver's path, never its optimum: on swarms of 40–200 robots
+    /// matched to grids, rings, one line and one point-like cluster, the gauged matching costs
+    /// what the ungauged solver's does.
+    #[test]
+    fn the_gauge_keeps_the_optimum() {
+        let mut rng = SplitMix64::new(11);
+        for trial in 0..12 {
+            let n = 40 + 16 * trial;
+            let robots: Vec<Vector> = (0..n)
+                .map(|i| match trial % 4 {
+                    // All robots within 1 µm of one point.
+                    3 => Vector::new(0.3 + rng.uniform(0.0, 1e-6), 0.3 + rng.uniform(0.0, 1e-6)),
+                    // Robots in one row.
+                    2 => Vector::new(0.01 * i as f32, 0.2),
+                    _ => Vector::new(rng.uniform(0.0, 1.0), rng.uniform(0.0, 3.0)),
+                })
+                .collect();
+            let targets: Vec<Vector> = (0..n)
+                .map(|i| {
+                    let u = i as f32 / n as f32;
+                    match trial % 3 {
+                        0 => Vector::new(2.0 + (i % 10) as f32 * 0.05, 0.5 + (i / 10) as f32 * 0.05),
+                        1 => {
+                            let a = core::f32::consts::TAU * u;
+                            Vector::new(1.5 + 0.4 * a.cos(), 1.0 + 0.4 * a.sin())
+                        }
+                        // One line of targets.
+                        _ => Vector::new(1.2, 0.1 + 2.0 * u),
+                    }
+                })
+                .collect();
+            let a = assign(&robots, &targets).unwrap();
+            assert!(is_permutation(&a), "trial {trial}");
+            let (got, want) = (cost(&robots, &targets, &a), ungauged(&robots, &targets));
+            assert!((got - want).abs() <= 1e-9 * want.max(1e-9), "trial {trial}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn bad_input_is_an_error_naming_the_point() {
+        let ok = [Vector::new(0.0, 0.0), Vector::new(1.0, 0.0)];
+        let bad = [Vector::new(0.0, 0.0), Vector::new(f32::NAN, 0.0)];
+        assert_eq!(assign(&bad, &ok), Err(AssignError::NonFinite { set: "robots", index: 1 }));
+        assert_eq!(assign(&ok, &bad), Err(AssignError::NonFinite { set: "targets", index: 1 }));
+        assert!(matches!(assign(&ok, &ok[..1]), Err(AssignError::Counts { robots: 2, targets: 1, .. })));
+        assert!(matches!(match_targets(&ok, &ok[..1]), Err(AssignError::Counts { .. })));
+        assert_eq!(
+            AssignError::NonFinite { set: "robots", index: 1 }.to_string(),
+            "robots[1] is not a finite position"
+        );
+        assert_eq!(assign(&[], &[]), Ok(Vec::new()));
     }
 
     #[test]
@@ -131,7 +336,7 @@ mod tests {
         let targets = [Vector::new(0.5, 0.5), Vector::new(0.7, 0.5)];
         let robots =
             [Vector::new(0.0, 0.0), Vector::new(0.71, 0.5), Vector::new(0.49, 0.5), Vector::new(0.9, 0.9)];
-        assert_eq!(match_targets(&targets, &robots), vec![2, 1]);
-        assert!(match_targets(&[], &robots).is_empty());
+        assert_eq!(match_targets(&targets, &robots).unwrap(), vec![2, 1]);
+        assert!(match_targets(&[], &robots).unwrap().is_empty());
     }
 }

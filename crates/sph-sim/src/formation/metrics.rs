@@ -174,8 +174,10 @@ impl Evaluator {
     /// The record for final true body centres `positions` (the evaluator's matching is solved
     /// here, once).
     pub fn record(&self, positions: &[Vector]) -> FormationRecord {
+        // Simulated and measured body centres are finite, so the matching exists; were one
+        // not, no pair is reported rather than a made-up error.
         let matching = if self.reachable.len() <= positions.len() {
-            match_targets(&self.reachable, positions)
+            match_targets(&self.reachable, positions).unwrap_or_default()
         } else {
             Vec::new()
         };

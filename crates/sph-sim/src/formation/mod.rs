@@ -3,7 +3,7 @@
 //!
 //! - `shape.rs`: sampling ([`sample`]): explicit points, a filled polygon on a hexagonal
 //!   lattice, points evenly along a polyline.
-//! - [`assign`]: the least-squared-distance matching (`pathfinding`'s Kuhn–Munkres).
+//! - [`assign`]: the least-squared-distance matching (`lsap`, in an affine gauge).
 //! - `metrics.rs`: the per-trial metrics ([`FormationRecord`]) and their summary over a batch
 //!   ([`FormationSummary`]).
 //!
@@ -187,7 +187,15 @@ impl FormationRun {
     /// Assign from the measured body centres of `observed` at control cycle `cycle`: at cycle 0
     /// for `hungarian` and `dynamic` (`fixed` keeps index order), and every
     /// [`REASSIGN_EVERY`] cycles after that for `dynamic`. Returns whether it solved.
-    pub fn update_assignment(&mut self, cycle: u64, observed: &[RobotObservation]) -> bool {
+    ///
+    /// # Errors
+    /// [`AssignError`](assign::AssignError) for a non-finite measured position; the previous
+    /// assignment is kept.
+    pub fn update_assignment(
+        &mut self,
+        cycle: u64,
+        observed: &[RobotObservation],
+    ) -> Result<bool, assign::AssignError> {
         let due = match self.mode {
             Assignment::Fixed => false,
             Assignment::Hungarian => cycle == 0,
@@ -195,12 +203,12 @@ impl FormationRun {
         };
         if due && observed.len() == self.points.len() {
             let at: Vec<Vector> = observed.iter().map(|o| o.position).collect();
-            self.assignment = assign::assign(&at, &self.points);
+            self.assignment = assign::assign(&at, &self.points)?;
             for (a, &j) in self.assigned.iter_mut().zip(&self.assignment) {
                 *a = self.points[j];
             }
         }
-        due
+        Ok(due)
     }
 
     /// Each robot's target, m, in robot order.

@@ -315,7 +315,9 @@ impl<C: Controller> Trial<C> {
         };
         trial.measure();
         if let Some(f) = trial.formation.as_mut() {
-            f.update_assignment(0, &trial.obs);
+            f.update_assignment(0, &trial.obs).map_err(|e| {
+                SimError::scenario(&scenario.name, "formation", format!("the first assignment failed: {e}"))
+            })?;
         }
         Ok(trial)
     }
@@ -413,8 +415,12 @@ impl<C: Controller> Trial<C> {
             return self.outcome;
         }
         // Control.
-        if let Some(f) = self.formation.as_mut() {
-            f.update_assignment(self.cycle, &self.obs);
+        if let Some(f) = self.formation.as_mut()
+            && let Err(e) = f.update_assignment(self.cycle, &self.obs)
+        {
+            self.invalid = Some(format!("formation assignment at t = {:.1} s: {e}", self.time()));
+            self.outcome = StepOutcome::Invalid;
+            return self.outcome;
         }
         let targets = match &self.formation {
             Some(f) => Targets::PerRobot(f.assigned()),
