@@ -1,6 +1,6 @@
 //! Formation scenarios: the `[formation]` schema and its errors, unreachable targets, the
 //! trial's per-robot targets and metrics, the results rows, and the neighbour guard of the
-//! detector (no phantom points in free space).
+//! detector (no phantom points in free space), and convergence in free space.
 
 use sph_core::registry::ControllerKind;
 use sph_sim::formation::{FormationRun, FormationTargets};
@@ -110,6 +110,19 @@ fn hungarian_assignment_is_the_optimal_one_and_fixed_keeps_index_order() {
 /// space (index-order assignment), are held and pushed by their neighbours, and record no
 /// collision point (without the guard 7 of these 20 seeds record some; docs/extensions.md §6);
 /// the shape still forms to within a few centimetres.
+/// With settling on the targets (the default `settle`), a free-space formation converges:
+/// 20 robots fill the square in at least 9 of 10 trials, with the mean occupancy at the
+/// success fraction.
+#[test]
+fn free_space_formation_converges() {
+    let s = Scenario::from_toml_str(&free_field(20, "hungarian"), "free.toml").unwrap();
+    let recs: Vec<_> = (0..10).map(|seed| run(&s, ControllerKind::SphObs, seed)).collect();
+    let ok = recs.iter().filter(|r| r.success).count();
+    let occupancy = recs.iter().map(|r| r.formation.as_ref().unwrap().occupancy).sum::<f64>() / 10.0;
+    assert!(ok >= 9, "{ok}/10 succeeded");
+    assert!(occupancy >= 0.95, "mean occupancy {occupancy}");
+}
+
 #[test]
 fn free_space_formation_records_no_phantom_points() {
     let s = Scenario::from_toml_str(&free_field(20, "fixed"), "free.toml").unwrap();

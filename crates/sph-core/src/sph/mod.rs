@@ -59,4 +59,6 @@ mod step;
 
 pub use controller::{ForceTerms, SphController};
 pub use options::{Damping, NeighborSearch, SphOptions, StressForm};
-pub use params::{CirculationParams, ReferenceAccelerations, SphParams, crowd_density, rest_density_hex};
+pub use params::{
+    CirculationParams, ReferenceAccelerations, SettleParams, SphParams, crowd_density, rest_density_hex,
+};

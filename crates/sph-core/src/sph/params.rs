@@ -61,6 +61,56 @@ impl CirculationParams {
     }
 }
 
+/// Extension: how a robot settles on its *own* target (per-robot targets only: a formation).
+///
+/// **What.** With [`Targets::PerRobot`](crate::controller::Targets::PerRobot):
+/// - with `body_reference`, the position term steers the robot's body centre onto its target,
+///   `f_pos = K_p (q_ref − b_i) − K_d v_i`, instead of its effective centre (which sits
+///   [`DiffDrive::offset`] ahead of the body, 12.5 mm for a toio: half a robot radius);
+/// - within `fade_radius` R of its target (distance d, from the same reference point), the
+///   robot's swarm terms f_sph and f_rep are scaled by `d / R`.
+///
+/// **Why.** A target is where the robot's *body* should stand, and a shape's targets sit
+/// apart from each other (about a robot diameter or more): at that spacing the wide kernel's
+/// pressure, viscosity and eq. 6 still act, and the position spring balances them a few
+/// centimetres short of the target, the whole shape drawn inwards (docs/formation.md). Fading
+/// them near the target leaves the spring alone there; far from it the swarm still flows as
+/// one. Collisions between robots on their targets are left to the bodies (targets are at
+/// least a robot diameter apart). With one goal for the swarm, nothing changes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct SettleParams {
+    /// Steer the body centre, not the effective centre, onto the target. Default true.
+    pub body_reference: bool,
+    /// Fade radius R, m: the swarm terms fall linearly to zero over the last R before the
+    /// target. Default 0.5 m, the kernel support κh of the default set (rescale it with h).
+    /// The spring wins inside the fade only if `‖f_sph + f_rep‖ < K_p R`, and the swarm terms
+    /// of a spread-out shape reach about 1 m/s² (the saturated negative pressure), so R must be
+    /// of the order of 1/K_p m: 0.1 m left the shapes a few centimetres short
+    /// (docs/formation.md, "Settling on the targets").
+    pub fade_radius: Real,
+}
+
+impl Default for SettleParams {
+    fn default() -> Self {
+        SettleParams { body_reference: true, fade_radius: 0.5 }
+    }
+}
+
+impl SettleParams {
+    /// Reject non-finite or out-of-range values, naming the field.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        check("settle.fade_radius", self.fade_radius, self.fade_radius >= 0.0, ">= 0 m")
+    }
+
+    /// The weight of the swarm terms at distance `d` (m) from the robot's own target.
+    #[inline(always)]
+    pub fn weight(&self, d: Real) -> Real {
+        if d >= self.fade_radius { 1.0 } else { d / self.fade_radius }
+    }
+}
+
 /// Parameters of the SPH controller. Units are SI with the particle mass `m` as the mass unit
 /// (in 2-D, ρ is then in m⁻²; only μ/m matters for the dynamics, so `m = 1` is a free choice).
 ///
@@ -75,8 +125,8 @@ impl CirculationParams {
 /// jam guard ([`DetectorParams::jam_guard`], 0.075 m), the stagnation detector
 /// ([`crate::detector::StagnationParams`]), free-space clearing
 /// ([`crate::detector::ClearingParams`]), the goal horizon ([`SphParams::goal_horizon`]) and
-/// the crowd-weighted repulsion ([`SphParams::repulsion_density`]). The gains are the same in
-/// both.
+/// the crowd-weighted repulsion ([`SphParams::repulsion_density`]) and, for per-robot targets,
+/// settling on them ([`SphParams::settle`]). The gains are the same in both.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
@@ -141,6 +191,9 @@ pub struct SphParams {
     /// Extension (not in the paper): circulation round the inferred obstacles, see
     /// [`CirculationParams`]. `None` (the paper): no tangential term.
     pub circulation: Option<CirculationParams>,
+    /// Extension (not in the paper): how a robot settles on its own target with per-robot
+    /// targets, see [`SettleParams`]. `None` (the paper): as with one goal.
+    pub settle: Option<SettleParams>,
     /// Regulariser of the 1/r of eq. 6, m: r ← max(r, r_min). Default 0.001 (docs/paper-notes.md §6
     /// item 7).
     pub r_min_rep: Real,
@@ -181,6 +234,7 @@ impl Default for SphParams {
             max_obs_accel: None,
             goal_horizon: Some(0.05),
             circulation: None,
+            settle: Some(SettleParams::default()),
             r_min_rep: 0.001,
             r_min_obs: 0.005,
             robot_radius: crate::kinematics::TOIO_CAP_RADIUS,
@@ -209,6 +263,7 @@ impl SphParams {
             max_obs_accel: None,
             goal_horizon: None,
             circulation: None,
+            settle: None,
             detector: DetectorParams::default(),
             memory: MemoryParams::default(),
             options: SphOptions::default(),
@@ -249,6 +304,9 @@ impl SphParams {
         }
         if let Some(c) = &self.circulation {
             c.validate()?;
+        }
+        if let Some(s) = &self.settle {
+            s.validate()?;
         }
         if let Some(r) = self.repulsion_density {
             check("repulsion_density", r, r > 0.0, "> 0 m^-2")?;

@@ -338,13 +338,22 @@ impl SphController {
             Damping::Observed => self.observed_velocity[i],
             Damping::PaperLiteral => -v_old,
         };
+        let target = obs.targets.get(i);
+        // Per-robot targets with `settle`: the reference point and the swarm terms' weight.
+        let (reference, swarm) = match (p.settle, &obs.targets) {
+            (Some(s), Targets::PerRobot(_)) => {
+                let b = if s.body_reference { obs.robots[i].position } else { q };
+                (b, s.weight(sqrt((target - b).norm_squared())))
+            }
+            _ => (q, 1.0),
+        };
         let terms = ForceTerms {
             density: self.scratch.density[a],
             pressure: self.scratch.pressure[a],
-            sph: Vector::new(self.scratch.sph_rep_force[a][0], self.scratch.sph_rep_force[a][1]),
+            sph: Vector::new(self.scratch.sph_rep_force[a][0], self.scratch.sph_rep_force[a][1]) * swarm,
             repulsion: Vector::new(self.scratch.sph_rep_force[a][2], self.scratch.sph_rep_force[a][3])
-                * p.k_rep,
-            position: (obs.targets.get(i) - q) * p.k_p - damped * p.k_d,
+                * (p.k_rep * swarm),
+            position: (target - reference) * p.k_p - damped * p.k_d,
             obstacle: if point_side {
                 self.obstacle_gain(self.scratch.obstacle_x[a], self.scratch.obstacle_y[a])
             } else if p.detector.enabled {

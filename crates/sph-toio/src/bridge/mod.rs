@@ -37,7 +37,7 @@ use core::time::Duration;
 
 use sph_core::controller::Controller;
 
-use sph_core::math::Real;
+use sph_core::math::{Real, Vector};
 
 use crate::failsafe::InactiveReason;
 use crate::link::{CubeLink, LinkError};
@@ -83,6 +83,31 @@ impl BridgeClock for WallClock {
     async fn wait_until(&mut self, t: Duration) {
         tokio::time::sleep_until(self.start + t).await;
     }
+}
+
+/// Per-robot targets for a run (a formation): where each cube is sent, and when the shape is
+/// complete. Without one ([`run`]) every cube goes to [`BridgeConfig::goal`].
+///
+/// The bridge counts the plan's cycles from the first control cycle at which every cube has
+/// reported a position (cycle 0 of the plan); from then on, every cycle, it calls
+/// [`TargetPlan::complete`] with the measured positions and then [`TargetPlan::update`] for
+/// the coming cycle. Until then the controller gets [`TargetPlan::targets`] as they stand (a
+/// cube without a position is inactive and only gets stops). The run succeeds when
+/// `complete` holds with every cube active and slower than [`BridgeConfig::speed_threshold`];
+/// [`BridgeConfig::goal`] and its radius are not used.
+pub trait TargetPlan: Send {
+    /// Each robot's target, m (one per cube, `targets()[i]` for cube `i`).
+    fn targets(&self) -> &[Vector];
+
+    /// Update the targets from the measured positions at plan cycle `cycle`.
+    ///
+    /// # Errors
+    /// A message; the run ends with [`Outcome::TargetError`].
+    fn update(&mut self, cycle: u64, positions: &[Vector]) -> Result<(), String>;
+
+    /// Measure the shape at plan cycle `cycle` (bridge time `time_s`, period `period_s`):
+    /// whether it is complete.
+    fn complete(&mut self, cycle: u64, time_s: f64, period_s: f64, positions: &[Vector]) -> bool;
 }
 
 /// What the bridge is asked to do.
@@ -164,6 +189,14 @@ pub enum BridgeError {
         /// The link's error.
         source: LinkError,
     },
+    /// A [`TargetPlan`] has another number of targets than there are cubes.
+    #[error("the target plan has {targets} target(s) for {links} cube link(s)")]
+    TargetCount {
+        /// The plan's targets.
+        targets: usize,
+        /// The number of links.
+        links: usize,
+    },
     /// The async runtime could not start.
     #[error("cannot start the async runtime: {0}")]
     Runtime(String),
@@ -182,6 +215,8 @@ pub enum Outcome {
     Interrupted,
     /// The controller failed (the message).
     ControllerError(String),
+    /// The [`TargetPlan`] failed (the message).
+    TargetError(String),
 }
 
 /// Something that happened to one cube.
@@ -295,6 +330,29 @@ pub async fn run<L: CubeLink, K: BridgeClock>(
     stop: &AtomicBool,
 ) -> Result<BridgeReport, BridgeError> {
     let mut session = Session::start(controller, links, clock, config).await?;
+    let outcome = loop {
+        if let Some(outcome) = session.cycle(stop).await {
+            break outcome;
+        }
+    };
+    Ok(session.finish(outcome).await)
+}
+
+/// [`run`] with per-robot targets: `plan` says where each cube goes and when the run has
+/// succeeded ([`TargetPlan`]).
+///
+/// # Errors
+/// As [`run`], and [`BridgeError::TargetCount`] when the plan has another number of targets
+/// than there are links.
+pub async fn run_with_targets<L: CubeLink, K: BridgeClock>(
+    controller: &mut dyn Controller,
+    links: &mut [L],
+    clock: &mut K,
+    config: &BridgeConfig,
+    plan: &mut dyn TargetPlan,
+    stop: &AtomicBool,
+) -> Result<BridgeReport, BridgeError> {
+    let mut session = Session::start(controller, links, clock, config).await?.with_targets(plan)?;
     let outcome = loop {
         if let Some(outcome) = session.cycle(stop).await {
             break outcome;

@@ -47,7 +47,9 @@ use sph_core::controller::{Command, Contact, Controller, Observation, RobotObser
 use sph_core::math::{Real, Vector};
 use sph_core::metrics::{GoalTest, PathMetrics};
 
-use super::{BridgeClock, BridgeConfig, BridgeError, BridgeReport, CubeStats, Event, EventKind, Outcome};
+use super::{
+    BridgeClock, BridgeConfig, BridgeError, BridgeReport, CubeStats, Event, EventKind, Outcome, TargetPlan,
+};
 use crate::failsafe::{CubeTracker, Transition};
 use crate::link::{CubeLink, LinkError};
 use crate::protocol::{Characteristic, CubeCommand, IdInformation, Notification, SensorInformation};
@@ -102,6 +104,12 @@ pub struct Session<'a, L: CubeLink, K: BridgeClock> {
     time_to_goal: Option<Duration>,
     start: Duration,
     cycle: u64,
+    /// Per-robot targets ([`Session::with_targets`]).
+    plan: Option<&'a mut dyn TargetPlan>,
+    /// The control cycle that is the plan's cycle 0 (every cube had a position).
+    plan_start: Option<u64>,
+    /// Scratch: every cube's measured position, for the plan.
+    positions: Vec<Vector>,
 }
 
 impl<L: CubeLink, K: BridgeClock> core::fmt::Debug for Session<'_, L, K> {
@@ -196,7 +204,25 @@ impl<'a, L: CubeLink, K: BridgeClock> Session<'a, L, K> {
             time_to_goal: None,
             start,
             cycle: 0,
+            plan: None,
+            plan_start: None,
+            positions: Vec::with_capacity(n),
         })
+    }
+
+    /// Drive the cubes to per-robot targets: `plan` says where each goes and when the run has
+    /// succeeded ([`TargetPlan`]).
+    ///
+    /// # Errors
+    /// [`BridgeError::TargetCount`] when the plan has another number of targets than there are
+    /// cubes.
+    pub fn with_targets(mut self, plan: &'a mut dyn TargetPlan) -> Result<Self, BridgeError> {
+        let (targets, links) = (plan.targets().len(), self.cubes.len());
+        if targets != links {
+            return Err(BridgeError::TargetCount { targets, links });
+        }
+        self.plan = Some(plan);
+        Ok(self)
     }
 
     /// Control cycles completed so far.
@@ -212,7 +238,11 @@ impl<'a, L: CubeLink, K: BridgeClock> Session<'a, L, K> {
         self.clock.wait_until(self.start + self.period * self.cycle as u32).await;
         let now_ms = ms(self.clock.now());
         self.receive(now_ms);
-        if self.observe() {
+        let done = match self.observe() {
+            Ok(done) => done,
+            Err(outcome) => return Some(outcome),
+        };
+        if done {
             self.time_to_goal = Some(self.period * self.cycle as u32);
             return Some(Outcome::Success);
         }
@@ -288,8 +318,9 @@ impl<'a, L: CubeLink, K: BridgeClock> Session<'a, L, K> {
     }
 
     /// The observation, the active mask and the contacts from the latest poses; the path,
-    /// distance and trajectory bookkeeping. Returns whether the success test passes.
-    fn observe(&mut self) -> bool {
+    /// distance and trajectory bookkeeping; with a [`TargetPlan`], its measurement and update.
+    /// Returns whether the success test passes, or the outcome of a failed plan.
+    fn observe(&mut self) -> Result<bool, Outcome> {
         let mut all_in = true;
         let mut max_speed: Real = 0.0;
         for (i, c) in self.cubes.iter_mut().enumerate() {
@@ -322,13 +353,30 @@ impl<'a, L: CubeLink, K: BridgeClock> Session<'a, L, K> {
         if self.config.record_trajectory {
             self.trajectory.push(self.cubes.iter().map(|c| c.prev.map(|p| [p.x, p.y])).collect());
         }
-        self.goal.passes(self.cycle, all_in, max_speed)
+        if let Some(plan) = self.plan.as_deref_mut() {
+            self.positions.clear();
+            self.positions.extend(self.cubes.iter().filter_map(|c| c.prev));
+            if self.positions.len() < self.cubes.len() {
+                return Ok(false);
+            }
+            let k = self.cycle - *self.plan_start.get_or_insert(self.cycle);
+            let all_active = self.active.iter().all(|&a| a);
+            let time_s = (self.period * self.cycle as u32).as_secs_f64();
+            let complete = plan.complete(k, time_s, self.period.as_secs_f64(), &self.positions);
+            plan.update(k, &self.positions).map_err(Outcome::TargetError)?;
+            return Ok(self.goal.passes(self.cycle, all_active && complete, max_speed));
+        }
+        Ok(self.goal.passes(self.cycle, all_in, max_speed))
     }
 
     /// Step the controller and write each cube's command: motor control with duration for an
     /// active cube, a stop for an inactive one, nothing while its link is down.
     async fn control(&mut self, now_ms: u64) -> Result<(), Outcome> {
-        let mut o = Observation::new(&self.obs, Targets::Single(self.goal.goal)).with_active(&self.active);
+        let targets = match self.plan.as_deref() {
+            Some(plan) => Targets::PerRobot(plan.targets()),
+            None => Targets::Single(self.goal.goal),
+        };
+        let mut o = Observation::new(&self.obs, targets).with_active(&self.active);
         if self.uses_contacts {
             o = o.with_contacts(&self.contacts);
         }

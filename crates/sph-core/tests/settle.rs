@@ -1,0 +1,88 @@
+//! Settling on per-robot targets (`SphParams::settle`): the body centre is steered onto the
+//! target, the swarm terms fade over the last `fade_radius` before it, and a swarm with one
+//! goal is not touched.
+
+use sph_core::prelude::*;
+use sph_core::sph::{ForceTerms, SettleParams};
+
+/// `n` robots in a row 0.06 m apart (within each other's kernel), headings varied.
+fn row(n: usize) -> Vec<RobotObservation> {
+    (0..n).map(|i| RobotObservation::new(Vector::new(0.3 + 0.06 * i as Real, 0.4), 0.7 * i as Real)).collect()
+}
+
+fn with(settle: Option<SettleParams>) -> SphParams {
+    SphParams { settle, ..SphParams::default() }
+}
+
+/// The force terms of one step from rest.
+fn terms(p: SphParams, robots: &[RobotObservation], targets: Targets<'_>) -> Vec<ForceTerms> {
+    let mut c = SphController::new(p, robots.len()).unwrap();
+    let mut out = vec![Command::default(); robots.len()];
+    c.step(&Observation::new(robots, targets), &mut out).unwrap();
+    c.force_terms().to_vec()
+}
+
+#[test]
+fn a_swarm_with_one_goal_is_untouched() {
+    let robots = row(6);
+    let run = |p: SphParams| {
+        let mut c = SphController::new(p, robots.len()).unwrap();
+        let mut out = vec![Command::default(); robots.len()];
+        let mut all = Vec::new();
+        for _ in 0..5 {
+            c.step(&Observation::new(&robots, Targets::Single(Vector::new(0.9, 0.5))), &mut out).unwrap();
+            all.extend(out.iter().map(|c| (c.wheels.left.to_bits(), c.wheels.right.to_bits())));
+        }
+        all
+    };
+    assert!(SphParams::default().settle.is_some());
+    assert_eq!(run(with(Some(SettleParams::default()))), run(with(None)));
+}
+
+#[test]
+fn the_body_centre_is_steered_onto_the_target() {
+    let p = with(Some(SettleParams { body_reference: true, fade_radius: 0.5 }));
+    let robot = [RobotObservation::new(Vector::new(0.3, 0.4), 0.0)];
+    let target = [Vector::new(0.4, 0.45)];
+    let t = terms(p, &robot, Targets::PerRobot(&target));
+    // From rest: f_pos = K_p (q_ref − b).
+    let want = (target[0] - robot[0].position) * p.k_p;
+    assert!((t[0].position - want).norm() < 1e-6, "{:?} vs {want:?}", t[0].position);
+    // The effective centre sits `drive.offset` ahead (heading 0: +x), which the paper's
+    // reference uses.
+    let q_ref = with(Some(SettleParams { body_reference: false, fade_radius: 0.5 }));
+    let t = terms(q_ref, &robot, Targets::PerRobot(&target));
+    let q = robot[0].position + Vector::new(p.drive.offset, 0.0);
+    assert!((t[0].position - (target[0] - q) * p.k_p).norm() < 1e-6);
+}
+
+#[test]
+fn the_swarm_terms_fade_linearly_over_the_last_fade_radius() {
+    let robots = row(3);
+    let settle = SettleParams { body_reference: true, fade_radius: 0.5 };
+    for (d, weight) in [(0.1, 0.2), (0.25, 0.5), (0.6, 1.0)] {
+        let targets: Vec<Vector> = robots.iter().map(|r| r.position + Vector::new(0.0, d)).collect();
+        let faded = terms(with(Some(settle)), &robots, Targets::PerRobot(&targets));
+        let full = terms(with(None), &robots, Targets::PerRobot(&targets));
+        for (a, b) in faded.iter().zip(&full) {
+            assert!(b.sph.norm() > 1e-3 && b.repulsion.norm() > 1e-3, "the row interacts: {b:?}");
+            assert!(
+                (a.sph - b.sph * weight).norm() <= 1e-5 * b.sph.norm(),
+                "d {d}: {:?} vs {:?}",
+                a.sph,
+                b.sph
+            );
+            assert!((a.repulsion - b.repulsion * weight).norm() <= 1e-5 * b.repulsion.norm(), "d {d}");
+            assert_eq!(a.density, b.density);
+        }
+    }
+}
+
+#[test]
+fn a_negative_fade_radius_is_refused_by_name() {
+    let p = with(Some(SettleParams { body_reference: true, fade_radius: -0.1 }));
+    let e = SphController::new(p, 3).unwrap_err().to_string();
+    assert!(e.contains("settle.fade_radius"), "{e}");
+    assert_eq!(SettleParams::default().weight(0.0), 0.0);
+    assert_eq!(SettleParams { fade_radius: 0.0, ..SettleParams::default() }.weight(0.0), 1.0);
+}
