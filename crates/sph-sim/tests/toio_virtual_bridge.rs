@@ -8,8 +8,9 @@ use sph_core::latency::{LatencyParams, compensate};
 use sph_core::link_rule;
 use sph_core::registry::{ControllerKind, ControllerParams, build_controller};
 use sph_sim::Scenario;
+use sph_sim::formation::FormationRun;
 use sph_sim::toio::{self, VirtualCube, VirtualField, VirtualOptions};
-use sph_toio::bridge::{self, BridgeConfig, EventKind, Outcome};
+use sph_toio::bridge::{self, BridgeConfig, BridgeError, EventKind, Outcome};
 use sph_toio::failsafe::InactiveReason;
 use sph_toio::mat::{Mat, MatFrame, YAxis};
 use sph_toio::protocol::{Characteristic, CubeCommand, MotorCommand};
@@ -84,9 +85,69 @@ fn sph_obs_reaches_the_goal_through_virtual_cubes() {
         let g = scenario.goal.point;
         assert!((p.x - g[0]).hypot(p.y - g[1]) < scenario.goal.radius + 0.01);
     }
-    let rec = toio::trial_record(&report, seed, Some(&field.ground_truth()));
+    let rec = toio::trial_record(&report, seed, Some(&field.ground_truth()), None);
     assert!(rec.success && rec.valid);
     assert_eq!(rec.trajectory.as_ref().map(|t| t.len() as u64), Some(report.cycles + 1));
+}
+
+/// A formation through the bridge: `formation_toio_8` on 8 virtual cubes, with the scenario's
+/// [`FormationRun`] as the bridge's per-robot targets. Each cube is sent to its own target
+/// (the assignment is the simulator's, solved on the first measured positions), the run ends
+/// when the evaluator sees the ring complete, and every cube's true body centre then stands
+/// within the tolerance (plus the 1 mm of a mat unit) of its target.
+#[test]
+fn a_formation_is_formed_through_virtual_cubes() {
+    let scenario = Scenario::builtin("formation_toio_8").expect("scenario");
+    let seed = 0;
+    let (mut field, mut cubes) =
+        VirtualField::placed(&scenario, FRAME, seed, &VirtualOptions::toio_ble(seed)).expect("field");
+    let mut c = controller(ControllerKind::SphObs, 8, seed);
+    let cfg = toio::bridge_config(&scenario, FRAME);
+    let mut plan = FormationRun::new(&scenario).expect("formation");
+    let stop = AtomicBool::new(false);
+    let report = bridge::block_on(bridge::run_with_targets(
+        c.as_mut(),
+        &mut cubes,
+        &mut field,
+        &cfg,
+        &mut plan,
+        &stop,
+    ))
+    .expect("runtime")
+    .expect("bridge");
+    assert_eq!(report.outcome, Outcome::Success);
+    assert!(report.all_stopped());
+    let mut assigned = plan.assignment().to_vec();
+    assigned.sort_unstable();
+    assert_eq!(assigned, (0..8).collect::<Vec<_>>(), "one target per cube");
+    let tolerance = scenario.formation.as_ref().expect("formation").tolerance;
+    for (i, t) in plan.assigned().iter().enumerate() {
+        let (p, _) = field.true_pose(i);
+        assert!((p - t).norm() < tolerance + 0.0015, "cube {i} at {p:?}, target {t:?}");
+    }
+    let rec = toio::trial_record(&report, seed, Some(&field.ground_truth()), Some(&plan));
+    let f = rec.formation.expect("formation metrics");
+    assert!(rec.success && f.occupancy >= 0.95, "{f:?}");
+
+    // A plan for another number of robots is refused before anything moves.
+    let other =
+        FormationRun::new(&Scenario::builtin("formation_ring_pillar").expect("scenario")).expect("formation");
+    let mut other = other;
+    let (mut field, mut cubes) =
+        VirtualField::placed(&scenario, FRAME, seed, &VirtualOptions::toio_ble(seed)).expect("field");
+    let mut c = controller(ControllerKind::SphObs, 8, seed);
+    let err = bridge::block_on(bridge::run_with_targets(
+        c.as_mut(),
+        &mut cubes,
+        &mut field,
+        &cfg,
+        &mut other,
+        &stop,
+    ))
+    .expect("runtime")
+    .unwrap_err();
+    assert_eq!(err, BridgeError::TargetCount { targets: 20, links: 8 });
+    assert!(field.writes(0).is_empty());
 }
 
 /// Same seed, same everything: virtual time makes runs reproducible.

@@ -12,6 +12,7 @@ use rayon::prelude::*;
 use sph_core::latency::{LatencyParams, compensate};
 use sph_core::link_rule;
 use sph_core::registry::ControllerKind;
+use sph_sim::formation::FormationRun;
 use sph_sim::scenario::BUILTIN_NAMES;
 use sph_sim::toio::{
     LinkModel, VirtualField, VirtualOptions, bridge_config, check_field_on_mat, trial_record,
@@ -191,13 +192,35 @@ fn controller(s: &Setup, seed: u64) -> Result<Box<dyn sph_core::controller::Cont
     Ok(compensate(c, s.latency)?)
 }
 
+/// The scenario's formation, as the bridge's per-robot targets (`None`: one goal).
+fn formation(s: &Setup) -> Result<Option<FormationRun>> {
+    Ok(s.scenario.formation.is_some().then(|| FormationRun::new(&s.scenario)).transpose()?)
+}
+
+/// One bridge run of `c` on `links`: to the goal, or to the formation's targets.
+async fn bridge_run<L: sph_toio::link::CubeLink, K: bridge::BridgeClock>(
+    c: &mut dyn sph_core::controller::Controller,
+    links: &mut [L],
+    clock: &mut K,
+    config: &BridgeConfig,
+    plan: Option<&mut FormationRun>,
+    stop: &AtomicBool,
+) -> Result<BridgeReport, bridge::BridgeError> {
+    match plan {
+        Some(p) => bridge::run_with_targets(c, links, clock, config, p, stop).await,
+        None => bridge::run(c, links, clock, config, stop).await,
+    }
+}
+
 fn virtual_trial(s: &Setup, seed: u64) -> Result<(TrialRecord, BridgeReport)> {
     let options = VirtualOptions { seed, ..s.options };
     let (mut field, mut cubes) = VirtualField::placed(&s.scenario, s.frame, seed, &options)?;
     let mut c = controller(s, seed)?;
+    let mut plan = formation(s)?;
     let stop = AtomicBool::new(false);
-    let report = bridge::block_on(bridge::run(c.as_mut(), &mut cubes, &mut field, &s.config, &stop))??;
-    Ok((trial_record(&report, seed, Some(&field.ground_truth())), report))
+    let report =
+        bridge::block_on(bridge_run(c.as_mut(), &mut cubes, &mut field, &s.config, plan.as_mut(), &stop))??;
+    Ok((trial_record(&report, seed, Some(&field.ground_truth()), plan.as_ref()), report))
 }
 
 fn real_trials(s: &Setup, a: &ToioRunArgs) -> Result<Vec<(TrialRecord, BridgeReport)>> {
@@ -224,10 +247,12 @@ fn real_trials(s: &Setup, a: &ToioRunArgs) -> Result<Vec<(TrialRecord, BridgeRep
                 std::io::stdin().lock().read_line(&mut line).context("reading stdin")?;
             }
             let mut c = controller(s, seed)?;
+            let mut plan = formation(s)?;
             let mut clock = bridge::WallClock::start();
-            let report = bridge::run(c.as_mut(), &mut cubes, &mut clock, &s.config, &stop).await?;
+            let report =
+                bridge_run(c.as_mut(), &mut cubes, &mut clock, &s.config, plan.as_mut(), &stop).await?;
             let interrupted = report.outcome == bridge::Outcome::Interrupted;
-            out.push((trial_record(&report, seed, None), report));
+            out.push((trial_record(&report, seed, None, plan.as_ref()), report));
             if interrupted {
                 eprintln!("interrupted: every cube was sent a stop");
                 break;
@@ -288,6 +313,7 @@ pub fn run(a: &ToioRunArgs) -> Result<()> {
             &heading
         )
     );
+    print!("{}", super::super::formation::format_formation(std::slice::from_ref(&row)));
     let (motor, stops, lost): (u64, u64, u64) = trials.iter().fold((0, 0, 0), |acc, (_, rep)| {
         rep.cubes.iter().fold(acc, |(m, st, l), c| (m + c.motor_commands, st + c.stops, l + c.write_errors))
     });

@@ -196,14 +196,26 @@ impl FormationRun {
         cycle: u64,
         observed: &[RobotObservation],
     ) -> Result<bool, assign::AssignError> {
+        let at: Vec<Vector> = observed.iter().map(|o| o.position).collect();
+        self.update_assignment_at(cycle, &at)
+    }
+
+    /// [`FormationRun::update_assignment`] from measured body centres `positions`, m.
+    ///
+    /// # Errors
+    /// As [`FormationRun::update_assignment`].
+    pub fn update_assignment_at(
+        &mut self,
+        cycle: u64,
+        positions: &[Vector],
+    ) -> Result<bool, assign::AssignError> {
         let due = match self.mode {
             Assignment::Fixed => false,
             Assignment::Hungarian => cycle == 0,
             Assignment::Dynamic => cycle.is_multiple_of(REASSIGN_EVERY),
         };
-        if due && observed.len() == self.points.len() {
-            let at: Vec<Vector> = observed.iter().map(|o| o.position).collect();
-            self.assignment = assign::assign(&at, &self.points)?;
+        if due && positions.len() == self.points.len() {
+            self.assignment = assign::assign(positions, &self.points)?;
             for (a, &j) in self.assigned.iter_mut().zip(&self.assignment) {
                 *a = self.points[j];
             }

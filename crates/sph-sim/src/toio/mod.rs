@@ -86,6 +86,7 @@ use crate::scenario::Scenario;
 mod cube;
 mod field;
 pub mod link;
+mod plan;
 mod record;
 
 pub use cube::{VirtualCube, VirtualStats, VirtualWrite};

@@ -9,6 +9,8 @@ use sph_toio::bridge::{BridgeConfig, BridgeReport, Outcome};
 use sph_toio::mat::MatFrame;
 
 use super::GroundTruth;
+use crate::convert::na_from_array;
+use crate::formation::FormationRun;
 use crate::scenario::Scenario;
 use crate::trial::{TrialMeasurements, TrialRecord};
 
@@ -21,11 +23,21 @@ use crate::trial::{TrialMeasurements, TrialRecord};
 /// world's and a cube outside the walls makes the trial invalid; without it (real cubes)
 /// they are 0. The simulator's end-state fields (`max_centroid_departure_m` …) are not
 /// measured by the bridge and are left at their defaults.
-pub fn trial_record(report: &BridgeReport, seed: u64, truth: Option<&GroundTruth>) -> TrialRecord {
+///
+/// With `formation` (a run with [`FormationRun`] as its
+/// [`TargetPlan`](sph_toio::bridge::TargetPlan)) the record carries the formation metrics,
+/// measured on the final measured positions as the simulator measures its true ones.
+pub fn trial_record(
+    report: &BridgeReport,
+    seed: u64,
+    truth: Option<&GroundTruth>,
+    formation: Option<&FormationRun>,
+) -> TrialRecord {
     let n = report.cubes.len();
     let mut invalid = match &report.outcome {
         Outcome::ControllerError(e) => Some(format!("controller error: {e}")),
         Outcome::Interrupted => Some(String::from("interrupted (Ctrl-C)")),
+        Outcome::TargetError(e) => Some(format!("formation targets: {e}")),
         _ => None,
     };
     if invalid.is_none() && truth.is_some_and(|t| !t.inside_field) {
@@ -51,6 +63,10 @@ pub fn trial_record(report: &BridgeReport, seed: u64, truth: Option<&GroundTruth
         })
         .collect();
     let period = report.period.as_secs_f64();
+    let final_positions: Vec<[Real; 2]> =
+        report.final_positions.iter().zip(&first_seen).map(|(p, f)| p.unwrap_or(*f)).collect();
+    let formation =
+        formation.map(|f| f.record(&final_positions.iter().map(|p| na_from_array(*p)).collect::<Vec<_>>()));
     let round = |t: f64| (t * 1e6).round() / 1e6;
     TrialRecord::from_measurements(TrialMeasurements {
         seed,
@@ -63,15 +79,10 @@ pub fn trial_record(report: &BridgeReport, seed: u64, truth: Option<&GroundTruth
         true_contacts: truth.map_or(0, |t| t.true_contacts),
         true_wall_contacts: truth.map_or(0, |t| t.true_wall_contacts),
         min_distance_m: report.min_distance,
-        final_positions: report
-            .final_positions
-            .iter()
-            .zip(&first_seen)
-            .map(|(p, f)| p.unwrap_or(*f))
-            .collect(),
+        final_positions,
         end_state: None,
         trajectory: (!trajectory.is_empty()).then_some(trajectory),
-        formation: None,
+        formation,
     })
 }
 
