@@ -380,7 +380,7 @@ mod tests {
 
     /// `toio run` on a formation scenario sends each virtual cube to its own target and writes
     /// the formation metrics into the row: `formation_toio_8`, 20 trials, at least 12 rings
-    /// formed (13 measured), every row with its occupancy.
+    /// formed (17 measured), every row with its occupancy.
     #[test]
     fn a_formation_scenario_runs_through_the_bridge() {
         let (c, row) = run_config("formation_toio_8", "sph-obs", &["--trials", "20"]);

@@ -41,7 +41,7 @@ fn a_swarm_with_one_goal_is_untouched() {
 
 #[test]
 fn the_body_centre_is_steered_onto_the_target() {
-    let p = with(Some(SettleParams { body_reference: true, fade_radius: 0.5 }));
+    let p = with(Some(SettleParams { body_reference: true, fade_radius: 0.5, fade_obstacles: true }));
     let robot = [RobotObservation::new(Vector::new(0.3, 0.4), 0.0)];
     let target = [Vector::new(0.4, 0.45)];
     let t = terms(p, &robot, Targets::PerRobot(&target));
@@ -50,7 +50,7 @@ fn the_body_centre_is_steered_onto_the_target() {
     assert!((t[0].position - want).norm() < 1e-6, "{:?} vs {want:?}", t[0].position);
     // The effective centre sits `drive.offset` ahead (heading 0: +x), which the paper's
     // reference uses.
-    let q_ref = with(Some(SettleParams { body_reference: false, fade_radius: 0.5 }));
+    let q_ref = with(Some(SettleParams { body_reference: false, fade_radius: 0.5, fade_obstacles: true }));
     let t = terms(q_ref, &robot, Targets::PerRobot(&target));
     let q = robot[0].position + Vector::new(p.drive.offset, 0.0);
     assert!((t[0].position - (target[0] - q) * p.k_p).norm() < 1e-6);
@@ -59,7 +59,7 @@ fn the_body_centre_is_steered_onto_the_target() {
 #[test]
 fn the_swarm_terms_fade_linearly_over_the_last_fade_radius() {
     let robots = row(3);
-    let settle = SettleParams { body_reference: true, fade_radius: 0.5 };
+    let settle = SettleParams { body_reference: true, fade_radius: 0.5, fade_obstacles: true };
     for (d, weight) in [(0.1, 0.2), (0.25, 0.5), (0.6, 1.0)] {
         let targets: Vec<Vector> = robots.iter().map(|r| r.position + Vector::new(0.0, d)).collect();
         let faded = terms(with(Some(settle)), &robots, Targets::PerRobot(&targets));
@@ -78,9 +78,30 @@ fn the_swarm_terms_fade_linearly_over_the_last_fade_radius() {
     }
 }
 
+/// With `fade_obstacles` the obstacle term of a point beside the robot fades like the swarm
+/// terms; without it, it keeps its full weight.
+#[test]
+fn the_obstacle_term_fades_with_fade_obstacles() {
+    let robot = [RobotObservation::new(Vector::new(0.3, 0.4), 0.0)];
+    let target = [Vector::new(0.3, 0.5)];
+    let obstacle = |settle: Option<SettleParams>| {
+        let mut c = SphController::new(with(settle), 1).unwrap();
+        c.add_collision_point(Vector::new(0.25, 0.4)).unwrap();
+        let mut out = [Command::default()];
+        c.step(&Observation::new(&robot, Targets::PerRobot(&target)), &mut out).unwrap();
+        c.force_terms()[0].obstacle
+    };
+    let full = obstacle(None);
+    assert!(full.x > 1e-3, "the point pushes the robot away: {full:?}");
+    let faded = obstacle(Some(SettleParams::default()));
+    assert!((faded - full * 0.2).norm() < 1e-5 * full.norm(), "{faded:?} vs 0.2 × {full:?}");
+    let kept = obstacle(Some(SettleParams { fade_obstacles: false, ..SettleParams::default() }));
+    assert_eq!(kept, full);
+}
+
 #[test]
 fn a_negative_fade_radius_is_refused_by_name() {
-    let p = with(Some(SettleParams { body_reference: true, fade_radius: -0.1 }));
+    let p = with(Some(SettleParams { fade_radius: -0.1, ..SettleParams::default() }));
     let e = SphController::new(p, 3).unwrap_err().to_string();
     assert!(e.contains("settle.fade_radius"), "{e}");
     assert_eq!(SettleParams::default().weight(0.0), 0.0);

@@ -68,7 +68,8 @@ impl CirculationParams {
 ///   `f_pos = K_p (q_ref − b_i) − K_d v_i`, instead of its effective centre (which sits
 ///   [`DiffDrive::offset`] ahead of the body, 12.5 mm for a toio: half a robot radius);
 /// - within `fade_radius` R of its target (distance d, from the same reference point), the
-///   robot's swarm terms f_sph and f_rep are scaled by `d / R`.
+///   robot's swarm terms f_sph and f_rep are scaled by `d / R`, and with `fade_obstacles` its
+///   obstacle term f_obs too.
 ///
 /// **Why.** A target is where the robot's *body* should stand, and a shape's targets sit
 /// apart from each other (about a robot diameter or more): at that spacing the wide kernel's
@@ -76,7 +77,10 @@ impl CirculationParams {
 /// centimetres short of the target, the whole shape drawn inwards (docs/formation.md). Fading
 /// them near the target leaves the spring alone there; far from it the swarm still flows as
 /// one. Collisions between robots on their targets are left to the bodies (targets are at
-/// least a robot diameter apart). With one goal for the swarm, nothing changes.
+/// least a robot diameter apart). The points a crowd records round its shape (robots jostled
+/// into place, a target against an obstacle) would likewise hold a robot off a target it has
+/// nearly reached; faded, they still keep robots off the obstacles on the way. With one goal
+/// for the swarm, nothing changes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
@@ -90,11 +94,14 @@ pub struct SettleParams {
     /// of the order of 1/K_p m: 0.1 m left the shapes a few centimetres short
     /// (docs/formation.md, "Settling on the targets").
     pub fade_radius: Real,
+    /// Fade the obstacle term f_obs over the same radius. Default true (docs/formation.md:
+    /// held out, 190 against 177 of 300 formation trials).
+    pub fade_obstacles: bool,
 }
 
 impl Default for SettleParams {
     fn default() -> Self {
-        SettleParams { body_reference: true, fade_radius: 0.5 }
+        SettleParams { body_reference: true, fade_radius: 0.5, fade_obstacles: true }
     }
 }
 

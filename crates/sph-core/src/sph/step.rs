@@ -339,13 +339,15 @@ impl SphController {
             Damping::PaperLiteral => -v_old,
         };
         let target = obs.targets.get(i);
-        // Per-robot targets with `settle`: the reference point and the swarm terms' weight.
-        let (reference, swarm) = match (p.settle, &obs.targets) {
+        // Per-robot targets with `settle`: the reference point, and the weights of the swarm
+        // terms and of the obstacle term.
+        let (reference, swarm, obsw) = match (p.settle, &obs.targets) {
             (Some(s), Targets::PerRobot(_)) => {
                 let b = if s.body_reference { obs.robots[i].position } else { q };
-                (b, s.weight(sqrt((target - b).norm_squared())))
+                let w = s.weight(sqrt((target - b).norm_squared()));
+                (b, w, if s.fade_obstacles { w } else { 1.0 })
             }
-            _ => (q, 1.0),
+            _ => (q, 1.0, 1.0),
         };
         let terms = ForceTerms {
             density: self.scratch.density[a],
@@ -360,7 +362,7 @@ impl SphController {
                 self.obstacle_force(q, self.goal_distance[i])
             } else {
                 Vector::zeros()
-            },
+            } * obsw,
             circulation: Vector::zeros(),
         };
         let terms = match p.circulation {
