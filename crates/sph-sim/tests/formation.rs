@@ -104,6 +104,33 @@ fn hungarian_assignment_is_the_optimal_one_and_fixed_keeps_index_order() {
             && !f.update_assignment(5, &obs).unwrap()
             && f.update_assignment(10, &obs).unwrap()
     );
+    assert_eq!(f.assignment(), &[5, 4, 3, 2, 1, 0]);
+    // Hysteresis: robots 0 and 1 swap places. Swapping their targets too shortens the mean
+    // squared distance by (2 d²)/6 per robot, d their distance: kept below the margin, taken
+    // above it.
+    let swapped = |obs: &[sph_core::controller::RobotObservation]| {
+        let mut o = obs.to_vec();
+        o.swap(0, 1);
+        o
+    };
+    let d2 = (pts[5] - pts[4]).norm_squared() as f64;
+    let gain = 2.0 * 2.0 * d2 / 6.0;
+    assert!(gain > sph_sim::formation::REASSIGN_MARGIN, "the free field's spacing gives {gain}");
+    assert!(f.update_assignment(20, &swapped(&obs)).unwrap());
+    assert_eq!(f.assignment(), &[4, 5, 3, 2, 1, 0], "a gain of {gain} m² per robot is taken");
+    // Robots 0 and 1 both near the midpoint of their two targets, each 1 mm past it towards
+    // the other's: the swap is better, by 4·D·1 mm / 6 per robot (D the targets' distance),
+    // below the margin, so the current matching is kept.
+    let (ta, tb) = (f.assigned()[0], f.assigned()[1]);
+    let (m, u) = ((ta + tb) * 0.5, (tb - ta).normalize());
+    let mut near = swapped(&obs);
+    near[0] = sph_core::controller::RobotObservation::new(m + u * 0.001, 0.0);
+    near[1] = sph_core::controller::RobotObservation::new(m - u * 0.001, 0.0);
+    let gain = 4.0 * (tb - ta).norm() as f64 * 0.001 / 6.0;
+    assert!(gain > 0.0 && gain < sph_sim::formation::REASSIGN_MARGIN);
+    let before = f.assignment().to_vec();
+    assert!(f.update_assignment(40, &near).unwrap());
+    assert_eq!(f.assignment(), &before[..], "a gain of {gain} m² per robot is not taken");
 }
 
 /// The neighbour guard: robots with their own targets, crossing each other's paths in free

@@ -43,6 +43,13 @@ pub const MAX_FORMATION_ROBOTS: usize = 2000;
 /// does not trade targets back and forth every cycle.
 pub const REASSIGN_EVERY: u64 = 10;
 
+/// Hysteresis of the `dynamic` assignment, m² per robot: a new matching replaces the current
+/// one only when it shortens the robots' mean squared distance to their targets by more than
+/// this, (5 cm)². Without it, latency and noise on the measured positions trade targets back
+/// and forth between robots passing an obstacle on either side (under the `toio` profile the
+/// 8-robot ring fell from 41 to 26 of 50; docs/formation.md, "Assignment").
+pub const REASSIGN_MARGIN: f64 = 0.0025;
+
 /// A formation's targets and which of them a robot can reach.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FormationTargets {
@@ -186,7 +193,8 @@ impl FormationRun {
 
     /// Assign from the measured body centres of `observed` at control cycle `cycle`: at cycle 0
     /// for `hungarian` and `dynamic` (`fixed` keeps index order), and every
-    /// [`REASSIGN_EVERY`] cycles after that for `dynamic`. Returns whether it solved.
+    /// [`REASSIGN_EVERY`] cycles after that for `dynamic`, which keeps its current matching
+    /// unless the new one is better by [`REASSIGN_MARGIN`]. Returns whether it solved.
     ///
     /// # Errors
     /// [`AssignError`](assign::AssignError) for a non-finite measured position; the previous
@@ -215,7 +223,13 @@ impl FormationRun {
             Assignment::Dynamic => cycle.is_multiple_of(REASSIGN_EVERY),
         };
         if due && positions.len() == self.points.len() {
-            self.assignment = assign::assign(positions, &self.points)?;
+            let next = assign::assign(positions, &self.points)?;
+            let cost = |a: &[usize]| -> f64 {
+                positions.iter().zip(a).map(|(p, &j)| (p - self.points[j]).norm_squared() as f64).sum()
+            };
+            if cycle == 0 || cost(&self.assignment) - cost(&next) > REASSIGN_MARGIN * positions.len() as f64 {
+                self.assignment = next;
+            }
             for (a, &j) in self.assigned.iter_mut().zip(&self.assignment) {
                 *a = self.points[j];
             }

@@ -1,5 +1,6 @@
-//! Sampling a [`Shape`] into one target per robot: explicit points, a filled polygon on a
-//! hexagonal lattice, or points evenly along a polyline.
+//! Sampling a [`Shape`] into one target per robot: explicit points, a filled region (a
+//! polygon, or text in an 8 × 8 bitmap font) on a hexagonal lattice, or points evenly along a
+//! polyline.
 
 use sph_core::math::Real;
 
@@ -23,6 +24,9 @@ const SPACING_STEPS: usize = 40;
 ///   covers the area exactly, `√(2A / (√3 n))`.
 /// - `outline`: `n` points at equal arc length along the polyline, from its first vertex; an
 ///   open polyline has both ends as targets (spacing `L/(n − 1)`), a closed one spacing `L/n`.
+/// - `text`: the lit pixels of the characters in `font8x8`'s public-domain 8 × 8 font (cells
+///   of `height` m, side by side from `origin`) are the region, sampled as a polygon is (the
+///   lattice anchored at the mean of the lit pixels' centres).
 ///
 /// # Errors
 /// The offending key and what was expected: the wrong number of points, a degenerate
@@ -44,7 +48,10 @@ pub fn sample(shape: &Shape, n: usize) -> Result<Vec<[Real; 2]>, ShapeError> {
                 return Err(("points", format!("expected at least 3 vertices, got {}", points.len())));
             }
             finite(points)?;
-            polygon_lattice(points, n)
+            if 0.5 * area2(points).abs() < 1e-12 {
+                return Err(("points", "expected a polygon with non-zero area".to_owned()));
+            }
+            region_lattice(&Polygon(points), n, "points")
         }
         Shape::Outline { points, closed } => {
             let min = if *closed { 3 } else { 2 };
@@ -61,6 +68,175 @@ pub fn sample(shape: &Shape, n: usize) -> Result<Vec<[Real; 2]>, ShapeError> {
             finite(points)?;
             outline(points, *closed, n)
         }
+        Shape::Text { text, origin, height } => {
+            let t = Text::new(text, *origin, *height)?;
+            region_lattice(&t, n, "text")
+        }
+    }
+}
+
+/// A filled region the lattice is laid in.
+trait Region {
+    /// The bounding box, m: (min, max).
+    fn bounds(&self) -> ([f64; 2], [f64; 2]);
+    /// Whether `p` lies inside.
+    fn contains(&self, p: [f64; 2]) -> bool;
+    /// Distance from `p` to the region's boundary, m.
+    fn depth(&self, p: [f64; 2]) -> f64;
+    /// Area, m².
+    fn area(&self) -> f64;
+    /// The lattice's anchor point, m.
+    fn anchor(&self) -> [f64; 2];
+}
+
+/// A simple polygon, even–odd rule.
+struct Polygon<'a>(&'a [[Real; 2]]);
+
+impl Region for Polygon<'_> {
+    fn bounds(&self) -> ([f64; 2], [f64; 2]) {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in self.0 {
+            for d in 0..2 {
+                lo[d] = lo[d].min(p[d] as f64);
+                hi[d] = hi[d].max(p[d] as f64);
+            }
+        }
+        (lo, hi)
+    }
+
+    fn contains(&self, p: [f64; 2]) -> bool {
+        inside_polygon(self.0, p)
+    }
+
+    fn depth(&self, p: [f64; 2]) -> f64 {
+        boundary_distance(self.0, p)
+    }
+
+    fn area(&self) -> f64 {
+        0.5 * area2(self.0).abs()
+    }
+
+    /// The vertex mean.
+    fn anchor(&self) -> [f64; 2] {
+        let m = self.0.len() as f64;
+        [self.0.iter().map(|p| p[0] as f64).sum::<f64>() / m, self.0.iter().map(|p| p[1] as f64).sum::<f64>() / m]
+    }
+}
+
+/// Pixels per character cell side in the bitmap font.
+const GLYPH: usize = 8;
+
+/// Text as the union of its lit pixels.
+struct Text {
+    /// Each character's rows, top row first; bit `c` of a row is column `c` from the left.
+    glyphs: Vec<[u8; 8]>,
+    origin: [f64; 2],
+    /// Pixel side, m.
+    px: f64,
+}
+
+impl Text {
+    fn new(text: &str, origin: [Real; 2], height: Real) -> Result<Text, ShapeError> {
+        use font8x8::UnicodeFonts as _;
+        if !(height.is_finite() && height > 0.0) {
+            return Err(("height", format!("expected a cell height > 0 m, got {height}")));
+        }
+        if !(origin[0].is_finite() && origin[1].is_finite()) {
+            return Err(("origin", format!("expected a finite point [x, y] in m, got {origin:?}")));
+        }
+        if text.is_empty() {
+            return Err(("text", "expected at least one character".to_owned()));
+        }
+        let glyphs = text
+            .chars()
+            .map(|c| {
+                font8x8::BASIC_FONTS.get(c).filter(|_| c == ' ' || c.is_ascii_graphic()).ok_or_else(|| {
+                    ("text", format!("expected printable ASCII characters (the 8 × 8 font's), got {c:?}"))
+                })
+            })
+            .collect::<Result<Vec<[u8; 8]>, _>>()?;
+        let t = Text { glyphs, origin: [origin[0] as f64, origin[1] as f64], px: height as f64 / GLYPH as f64 };
+        if t.lit_count() == 0 {
+            return Err(("text", format!("expected text with at least one visible character, got {text:?}")));
+        }
+        Ok(t)
+    }
+
+    /// Pixel columns and rows of the whole text.
+    fn size(&self) -> (i64, i64) {
+        ((GLYPH * self.glyphs.len()) as i64, GLYPH as i64)
+    }
+
+    /// Whether pixel (column `i` from the left, row `j` from the bottom) is lit; outside the
+    /// text, not.
+    fn lit(&self, i: i64, j: i64) -> bool {
+        let (w, h) = self.size();
+        if i < 0 || j < 0 || i >= w || j >= h {
+            return false;
+        }
+        let (g, c) = (i as usize / GLYPH, i as usize % GLYPH);
+        self.glyphs[g][GLYPH - 1 - j as usize] >> c & 1 == 1
+    }
+
+    fn lit_count(&self) -> usize {
+        let (w, h) = self.size();
+        (0..w).flat_map(|i| (0..h).map(move |j| (i, j))).filter(|&(i, j)| self.lit(i, j)).count()
+    }
+
+    /// The pixel holding `p`.
+    fn pixel(&self, p: [f64; 2]) -> (i64, i64) {
+        (((p[0] - self.origin[0]) / self.px).floor() as i64, ((p[1] - self.origin[1]) / self.px).floor() as i64)
+    }
+}
+
+impl Region for Text {
+    fn bounds(&self) -> ([f64; 2], [f64; 2]) {
+        let (w, h) = self.size();
+        (self.origin, [self.origin[0] + w as f64 * self.px, self.origin[1] + h as f64 * self.px])
+    }
+
+    fn contains(&self, p: [f64; 2]) -> bool {
+        let (i, j) = self.pixel(p);
+        self.lit(i, j)
+    }
+
+    /// The distance to the nearest unlit pixel (the ring round the text counts as unlit).
+    fn depth(&self, p: [f64; 2]) -> f64 {
+        let (w, h) = self.size();
+        let mut best = f64::INFINITY;
+        for i in -1..=w {
+            for j in -1..=h {
+                if self.lit(i, j) {
+                    continue;
+                }
+                let x0 = self.origin[0] + i as f64 * self.px;
+                let y0 = self.origin[1] + j as f64 * self.px;
+                let dx = (x0 - p[0]).max(p[0] - (x0 + self.px)).max(0.0);
+                let dy = (y0 - p[1]).max(p[1] - (y0 + self.px)).max(0.0);
+                best = best.min(dx.hypot(dy));
+            }
+        }
+        best
+    }
+
+    fn area(&self) -> f64 {
+        self.lit_count() as f64 * self.px * self.px
+    }
+
+    /// The mean of the lit pixels' centres.
+    fn anchor(&self) -> [f64; 2] {
+        let (w, h) = self.size();
+        let (mut sx, mut sy, mut k) = (0.0, 0.0, 0.0);
+        for i in 0..w {
+            for j in 0..h {
+                if self.lit(i, j) {
+                    sx += i as f64 + 0.5;
+                    sy += j as f64 + 0.5;
+                    k += 1.0;
+                }
+            }
+        }
+        [self.origin[0] + sx / k * self.px, self.origin[1] + sy / k * self.px]
     }
 }
 
@@ -124,16 +300,10 @@ fn area2(poly: &[[Real; 2]]) -> f64 {
         .sum()
 }
 
-/// The hexagonal lattice points of spacing `s` inside `poly`, anchored at `anchor`, in row
+/// The hexagonal lattice points of spacing `s` inside `region`, anchored at `anchor`, in row
 /// order (bottom row first, left to right).
-fn lattice(poly: &[[Real; 2]], s: f64, anchor: [f64; 2]) -> Vec<[f64; 2]> {
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in poly {
-        for d in 0..2 {
-            lo[d] = lo[d].min(p[d] as f64);
-            hi[d] = hi[d].max(p[d] as f64);
-        }
-    }
+fn lattice(region: &dyn Region, s: f64, anchor: [f64; 2]) -> Vec<[f64; 2]> {
+    let (lo, hi) = region.bounds();
     let row = s * 3f64.sqrt() / 2.0;
     let (k0, k1) = (((lo[1] - anchor[1]) / row).floor() as i64, ((hi[1] - anchor[1]) / row).ceil() as i64);
     let mut out = Vec::new();
@@ -146,9 +316,9 @@ fn lattice(poly: &[[Real; 2]], s: f64, anchor: [f64; 2]) -> Vec<[f64; 2]> {
         );
         for j in j0..=j1 {
             // Tested as the target will be stored (f32), so a point on an edge cannot round
-            // out of the polygon.
+            // out of the region.
             let p = [(anchor[0] + shift + j as f64 * s) as Real as f64, y as Real as f64];
-            if inside_polygon(poly, p) {
+            if region.contains(p) {
                 out.push(p);
             }
         }
@@ -156,38 +326,32 @@ fn lattice(poly: &[[Real; 2]], s: f64, anchor: [f64; 2]) -> Vec<[f64; 2]> {
     out
 }
 
-fn polygon_lattice(poly: &[[Real; 2]], n: usize) -> Result<Vec<[Real; 2]>, ShapeError> {
-    let area = 0.5 * area2(poly).abs();
-    if area < 1e-12 {
-        return Err(("points", "expected a polygon with non-zero area".to_owned()));
-    }
-    let m = poly.len() as f64;
-    let anchor = [
-        poly.iter().map(|p| p[0] as f64).sum::<f64>() / m,
-        poly.iter().map(|p| p[1] as f64).sum::<f64>() / m,
-    ];
+/// `n` targets on the hexagonal lattice in `region` (the rule of [`sample`]); errors name
+/// `key`.
+fn region_lattice(region: &dyn Region, n: usize, key: &'static str) -> Result<Vec<[Real; 2]>, ShapeError> {
+    let area = region.area();
+    let anchor = region.anchor();
     let s0 = (2.0 * area / (3f64.sqrt() * n as f64)).sqrt();
     let (mut lo, mut hi) = (0.25 * s0, 2.0 * s0);
-    if lattice(poly, lo, anchor).len() < n {
+    if lattice(region, lo, anchor).len() < n {
         return Err((
-            "points",
+            key,
             format!(
-                "expected a polygon that holds {n} lattice points; even at spacing {lo:.4} m it holds {} (too thin or too small)",
-                lattice(poly, lo, anchor).len()
+                "expected a region that holds {n} lattice points; even at spacing {lo:.4} m it holds {} (too thin or too small)",
+                lattice(region, lo, anchor).len()
             ),
         ));
     }
     for _ in 0..SPACING_STEPS {
         let mid = 0.5 * (lo + hi);
-        if lattice(poly, mid, anchor).len() >= n {
+        if lattice(region, mid, anchor).len() >= n {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    let pts = lattice(poly, lo, anchor);
-    let mut order: Vec<(f64, usize)> =
-        pts.iter().enumerate().map(|(i, p)| (boundary_distance(poly, *p), i)).collect();
+    let pts = lattice(region, lo, anchor);
+    let mut order: Vec<(f64, usize)> = pts.iter().enumerate().map(|(i, p)| (region.depth(*p), i)).collect();
     // Deepest first; equal depths keep lattice order.
     order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let mut keep: Vec<usize> = order.into_iter().take(n).map(|(_, i)| i).collect();
@@ -279,6 +443,44 @@ mod tests {
         assert!((line[9][0] - 0.9).abs() < 1e-6 && (line[1][0] - 0.1).abs() < 1e-6);
         assert!(sample(&Shape::Outline { points: vec![[0.0, 0.0]], closed: false }, 3).is_err());
         assert!(sample(&Shape::Outline { points: vec![[0.0, 0.0], [0.0, 0.0]], closed: false }, 3).is_err());
+    }
+
+    /// "HI" at 0.4 m: every target on a lit pixel of its letter, none in the gap between the
+    /// H's legs or beside the I's stem, both letters used, spacing near the covering one.
+    #[test]
+    fn text_targets_lie_on_the_lit_pixels() {
+        let shape = Shape::Text { text: "HI".into(), origin: [0.1, 0.2], height: 0.4 };
+        let t = sample(&shape, 30).unwrap();
+        assert_eq!(t.len(), 30);
+        let px = 0.05;
+        // 'H' is 0x33 on six rows and 0x3F on its bar (columns 0, 1, 4, 5; all six): no target
+        // in the gap (columns 2–3) off the bar's row (the fourth from the top, pixel row 4
+        // from the bottom).
+        for p in &t {
+            let (i, j) = (((p[0] - 0.1) / px).floor() as i64, ((p[1] - 0.2) / px).floor() as i64);
+            if i < 8 {
+                assert!(matches!(i, 0 | 1 | 4 | 5) || j == 4, "in the H's gap: {p:?} (pixel {i}, {j})");
+            }
+            assert!(j >= 1, "on the empty bottom row: {p:?}");
+        }
+        let h = t.iter().filter(|p| p[0] < 0.5).count();
+        assert!(h > 10 && h < 25, "{h} targets on the H, {} on the I", 30 - h);
+        let s0 = (2.0 * (48.0 * (px * px) as f64) / (3f64.sqrt() * 30.0)).sqrt();
+        let s = min_spacing(&t);
+        assert!(s > 0.6 * s0 && s < 1.3 * s0, "spacing {s} against {s0}");
+    }
+
+    #[test]
+    fn text_errors_name_the_key() {
+        let text = |t: &str, h: Real| Shape::Text { text: t.into(), origin: [0.0, 0.0], height: h };
+        assert_eq!(sample(&text("A", 0.0), 5).unwrap_err().0, "height");
+        let e = sample(&text("Aé", 0.3), 5).unwrap_err();
+        assert_eq!(e.0, "text");
+        assert!(e.1.contains("printable ASCII") && e.1.contains("'é'"), "{}", e.1);
+        assert!(sample(&text("  ", 0.3), 5).unwrap_err().1.contains("visible"));
+        assert!(sample(&text("", 0.3), 5).unwrap_err().1.contains("at least one character"));
+        let o = Shape::Text { text: "A".into(), origin: [Real::NAN, 0.0], height: 0.3 };
+        assert_eq!(sample(&o, 5).unwrap_err().0, "origin");
     }
 
     #[test]

@@ -27,6 +27,7 @@ pub const BUILTIN_NAMES: &[&str] = &[
     "formation_square_pocket",
     "formation_line_pillars",
     "formation_square_blocked",
+    "formation_text_hi",
     "formation_toio_8",
 ];
 
@@ -62,6 +63,7 @@ pub const FORMATION_FIELDS: &[&str] = &[
     "formation_square_pocket",
     "formation_line_pillars",
     "formation_square_blocked",
+    "formation_text_hi",
 ];
 
 const BUILTIN_SOURCES: &[(&str, &str)] = &[
@@ -89,6 +91,7 @@ const BUILTIN_SOURCES: &[(&str, &str)] = &[
         "formation_square_blocked",
         include_str!("../../../../scenarios/formation/formation_square_blocked.toml"),
     ),
+    ("formation_text_hi", include_str!("../../../../scenarios/formation/formation_text_hi.toml")),
     ("formation_toio_8", include_str!("../../../../scenarios/formation/formation_toio_8.toml")),
 ];
 

@@ -227,7 +227,7 @@ impl Default for PhysicsParams {
 pub struct Formation {
     /// The shape, sampled into one target per robot.
     pub shape: Shape,
-    /// Which robot goes to which target. Default `hungarian`.
+    /// Which robot goes to which target. Default `dynamic`.
     #[serde(default)]
     pub assignment: Assignment,
     /// A target is occupied while a robot's body centre is within this distance of it, m.
@@ -275,6 +275,18 @@ pub enum Shape {
         #[serde(default)]
         closed: bool,
     },
+    /// Text in the public-domain 8 × 8 bitmap font of the `font8x8` crate (printable ASCII),
+    /// filled like a polygon: the lit pixels are the region.
+    Text {
+        /// The characters, left to right.
+        text: String,
+        /// Bottom-left corner of the first character's cell, m.
+        #[serde(deserialize_with = "exact::pair")]
+        origin: [Real; 2],
+        /// Height of a character cell (8 font pixels), m; each character advances by the same
+        /// width.
+        height: Real,
+    },
 }
 
 /// How robots are matched to targets ([`crate::formation::assign`]).
@@ -283,12 +295,14 @@ pub enum Shape {
 pub enum Assignment {
     /// Once, at the start: the matching with the least sum of squared distances from the
     /// measured start positions.
-    #[default]
     Hungarian,
     /// Robot `i` goes to target `i` (the shape's sample order).
     Fixed,
-    /// As `hungarian`, and solved again from the measured positions every
-    /// [`REASSIGN_EVERY`](crate::formation::REASSIGN_EVERY) control cycles.
+    /// The default: as `hungarian`, and solved again from the measured positions every
+    /// [`REASSIGN_EVERY`](crate::formation::REASSIGN_EVERY) control cycles, so that robots
+    /// held back trade targets with those that got ahead, as the swarm interfaces re-solve
+    /// theirs (docs/formation.md measures both).
+    #[default]
     Dynamic,
 }
 
