@@ -174,7 +174,8 @@ fn a_long_trial_reports_its_progress_before_it_ends() {
     .unwrap();
     let out = bin()
         .args(["run", "--scenario", p.to_str().unwrap(), "--controller", "bound", "--trials", "1"])
-        .env("SPH_SWARM_PROGRESS_SECS", "1")
+        // A tenth of a second: the 1,000 s trial takes longer than that in any build.
+        .env("SPH_SWARM_PROGRESS_SECS", "0.1")
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);

@@ -1,6 +1,7 @@
 //! Progress of a batch command: the trial bar on a terminal, and the simulated control cycles,
 //! so that a long trial shows that it runs before it ends (on a terminal in the bar's message;
-//! elsewhere as a line on stderr every `SPH_SWARM_PROGRESS_SECS` seconds, default 30).
+//! elsewhere as a line on stderr every `SPH_SWARM_PROGRESS_SECS` seconds, default 30; a
+//! fraction such as 0.2 is allowed).
 
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -19,11 +20,11 @@ pub struct BatchProgress {
     total: usize,
     terminal: bool,
     start: Instant,
-    /// Seconds between two lines when stderr is not a terminal.
-    line_every: u64,
+    /// Milliseconds between two lines when stderr is not a terminal.
+    line_every_ms: u64,
     cycles: AtomicU64,
     trials: AtomicU64,
-    /// Elapsed seconds at the last line printed.
+    /// Elapsed milliseconds at the last line printed.
     last_line: AtomicU64,
 }
 
@@ -41,18 +42,19 @@ impl BatchProgress {
         bar.set_message(what.to_owned());
         // A long trial advances the bar only when it ends: tick so the elapsed time shows.
         bar.enable_steady_tick(std::time::Duration::from_secs(1));
-        let line_every = std::env::var("SPH_SWARM_PROGRESS_SECS")
+        // A value that is not a positive number of seconds keeps the default.
+        let line_every_ms = std::env::var("SPH_SWARM_PROGRESS_SECS")
             .ok()
-            .and_then(|v| v.parse::<u64>().ok())
-            .filter(|&s| s > 0)
-            .unwrap_or(30);
+            .and_then(|v| v.parse::<f64>().ok())
+            .filter(|s| s.is_finite() && *s >= 0.001)
+            .map_or(30_000, |s| (s * 1000.0).round() as u64);
         BatchProgress {
             bar,
             what: what.to_owned(),
             total,
             terminal,
             start: Instant::now(),
-            line_every,
+            line_every_ms,
             cycles: AtomicU64::new(0),
             trials: AtomicU64::new(0),
             last_line: AtomicU64::new(0),
@@ -75,11 +77,12 @@ impl BatchProgress {
             self.bar.set_message(format!("{} ({c} cycles)", self.what));
             return;
         }
-        let secs = self.start.elapsed().as_secs();
+        let ms = self.start.elapsed().as_millis() as u64;
         let last = self.last_line.load(Ordering::Relaxed);
-        if secs >= last + self.line_every
-            && self.last_line.compare_exchange(last, secs, Ordering::Relaxed, Ordering::Relaxed).is_ok()
+        if ms >= last + self.line_every_ms
+            && self.last_line.compare_exchange(last, ms, Ordering::Relaxed, Ordering::Relaxed).is_ok()
         {
+            let secs = ms / 1000;
             eprintln!(
                 "{}: {} of {} trials done, {c} control cycles simulated, {secs} s elapsed",
                 self.what,

@@ -119,7 +119,10 @@ impl Region for Polygon<'_> {
     /// The vertex mean.
     fn anchor(&self) -> [f64; 2] {
         let m = self.0.len() as f64;
-        [self.0.iter().map(|p| p[0] as f64).sum::<f64>() / m, self.0.iter().map(|p| p[1] as f64).sum::<f64>() / m]
+        [
+            self.0.iter().map(|p| p[0] as f64).sum::<f64>() / m,
+            self.0.iter().map(|p| p[1] as f64).sum::<f64>() / m,
+        ]
     }
 }
 
@@ -155,7 +158,8 @@ impl Text {
                 })
             })
             .collect::<Result<Vec<[u8; 8]>, _>>()?;
-        let t = Text { glyphs, origin: [origin[0] as f64, origin[1] as f64], px: height as f64 / GLYPH as f64 };
+        let t =
+            Text { glyphs, origin: [origin[0] as f64, origin[1] as f64], px: height as f64 / GLYPH as f64 };
         if t.lit_count() == 0 {
             return Err(("text", format!("expected text with at least one visible character, got {text:?}")));
         }
@@ -185,7 +189,10 @@ impl Text {
 
     /// The pixel holding `p`.
     fn pixel(&self, p: [f64; 2]) -> (i64, i64) {
-        (((p[0] - self.origin[0]) / self.px).floor() as i64, ((p[1] - self.origin[1]) / self.px).floor() as i64)
+        (
+            ((p[0] - self.origin[0]) / self.px).floor() as i64,
+            ((p[1] - self.origin[1]) / self.px).floor() as i64,
+        )
     }
 }
 
