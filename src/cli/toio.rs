@@ -379,14 +379,14 @@ mod tests {
     }
 
     /// `toio run` on a formation scenario sends each virtual cube to its own target and writes
-    /// the formation metrics into the row: `formation_toio_8`, 20 trials, at least 12 rings
-    /// formed (17 measured), every row with its occupancy.
+    /// the formation metrics into the row: `formation_toio_8`, 20 trials, at least 18 rings
+    /// formed (20 measured), every row with its occupancy.
     #[test]
     fn a_formation_scenario_runs_through_the_bridge() {
         let (c, row) = run_config("formation_toio_8", "sph-obs", &["--trials", "20"]);
         assert!(c["jobs"][0]["scenario_definition"]["formation"].is_object());
         let f = row.formation.as_ref().expect("formation columns");
-        assert!(row.successes >= 12, "{} of 20", row.successes);
+        assert!(row.successes >= 18, "{} of 20", row.successes);
         assert!(f.mean_occupancy >= 0.9, "{f:?}");
         assert!(row.records.iter().all(|r| r.formation.is_some()));
     }

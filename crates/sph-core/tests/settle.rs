@@ -1,6 +1,6 @@
 //! Settling on per-robot targets (`SphParams::settle`): the body centre is steered onto the
-//! target, the swarm terms fade over the last `fade_radius` before it, and a swarm with one
-//! goal is not touched.
+//! target, the swarm terms fade over the last `fade_radius` before it, the approach never
+//! slows below `min_speed` outside `stop_radius`, and a swarm with one goal is not touched.
 
 use sph_core::prelude::*;
 use sph_core::sph::{ForceTerms, SettleParams};
@@ -41,7 +41,7 @@ fn a_swarm_with_one_goal_is_untouched() {
 
 #[test]
 fn the_body_centre_is_steered_onto_the_target() {
-    let p = with(Some(SettleParams { body_reference: true, fade_radius: 0.5, fade_obstacles: true }));
+    let p = with(Some(SettleParams { body_reference: true, fade_radius: 0.5, ..SettleParams::default() }));
     let robot = [RobotObservation::new(Vector::new(0.3, 0.4), 0.0)];
     let target = [Vector::new(0.4, 0.45)];
     let t = terms(p, &robot, Targets::PerRobot(&target));
@@ -50,7 +50,8 @@ fn the_body_centre_is_steered_onto_the_target() {
     assert!((t[0].position - want).norm() < 1e-6, "{:?} vs {want:?}", t[0].position);
     // The effective centre sits `drive.offset` ahead (heading 0: +x), which the paper's
     // reference uses.
-    let q_ref = with(Some(SettleParams { body_reference: false, fade_radius: 0.5, fade_obstacles: true }));
+    let q_ref =
+        with(Some(SettleParams { body_reference: false, fade_radius: 0.5, ..SettleParams::default() }));
     let t = terms(q_ref, &robot, Targets::PerRobot(&target));
     let q = robot[0].position + Vector::new(p.drive.offset, 0.0);
     assert!((t[0].position - (target[0] - q) * p.k_p).norm() < 1e-6);
@@ -59,7 +60,7 @@ fn the_body_centre_is_steered_onto_the_target() {
 #[test]
 fn the_swarm_terms_fade_linearly_over_the_last_fade_radius() {
     let robots = row(3);
-    let settle = SettleParams { body_reference: true, fade_radius: 0.5, fade_obstacles: true };
+    let settle = SettleParams { body_reference: true, fade_radius: 0.5, ..SettleParams::default() };
     for (d, weight) in [(0.1, 0.2), (0.25, 0.5), (0.6, 1.0)] {
         let targets: Vec<Vector> = robots.iter().map(|r| r.position + Vector::new(0.0, d)).collect();
         let faded = terms(with(Some(settle)), &robots, Targets::PerRobot(&targets));
@@ -99,11 +100,37 @@ fn the_obstacle_term_fades_with_fade_obstacles() {
     assert_eq!(kept, full);
 }
 
+/// One step from rest 2 cm from the target: the spring alone would give 6 mm/s, below the
+/// toio's dead zone; the slowest approach raises it to `min_speed`, towards the target. Within
+/// `stop_radius`, or with `min_speed = 0`, the state is left as it is.
+#[test]
+fn the_approach_never_slows_into_the_dead_zone() {
+    let speed_after_one_step = |settle: SettleParams, d: Real| {
+        let robot = [RobotObservation::new(Vector::new(0.3, 0.4), 0.0)];
+        let target = [Vector::new(0.3 + d, 0.4)];
+        let mut c = SphController::new(with(Some(settle)), 1).unwrap();
+        let mut out = [Command::default()];
+        c.step(&Observation::new(&robot, Targets::PerRobot(&target)), &mut out).unwrap();
+        c.velocities()[0]
+    };
+    let s = SettleParams::default();
+    assert!((s.min_speed - sph_core::kinematics::TOIO_DEAD_ZONE_SPEED).abs() < 1e-9);
+    let v = speed_after_one_step(s, 0.02);
+    assert!((v.norm() - s.min_speed).abs() < 1e-6 && v.x > 0.0 && v.y.abs() < 1e-6, "{v:?}");
+    let spring = with(None).k_p * 0.02 * with(None).period;
+    let off = speed_after_one_step(SettleParams { min_speed: 0.0, ..s }, 0.02);
+    assert!((off.norm() - spring).abs() < 1e-6, "{off:?} vs {spring}");
+    let inside = speed_after_one_step(s, 0.003);
+    assert!((inside.norm() - with(None).k_p * 0.003 * with(None).period).abs() < 1e-6, "{inside:?}");
+}
+
 #[test]
 fn a_negative_fade_radius_is_refused_by_name() {
     let p = with(Some(SettleParams { fade_radius: -0.1, ..SettleParams::default() }));
     let e = SphController::new(p, 3).unwrap_err().to_string();
     assert!(e.contains("settle.fade_radius"), "{e}");
+    let p = with(Some(SettleParams { min_speed: Real::NAN, ..SettleParams::default() }));
+    assert!(SphController::new(p, 3).unwrap_err().to_string().contains("settle.min_speed"));
     assert_eq!(SettleParams::default().weight(0.0), 0.0);
     assert_eq!(SettleParams { fade_radius: 0.0, ..SettleParams::default() }.weight(0.0), 1.0);
 }

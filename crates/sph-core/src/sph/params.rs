@@ -69,7 +69,9 @@ impl CirculationParams {
 ///   [`DiffDrive::offset`] ahead of the body, 12.5 mm for a toio: half a robot radius);
 /// - within `fade_radius` R of its target (distance d, from the same reference point), the
 ///   robot's swarm terms f_sph and f_rep are scaled by `d / R`, and with `fade_obstacles` its
-///   obstacle term f_obs too.
+///   obstacle term f_obs too;
+/// - farther than `stop_radius` from its target, its velocity state is at least `min_speed`
+///   (the slowest the drive moves at).
 ///
 /// **Why.** A target is where the robot's *body* should stand, and a shape's targets sit
 /// apart from each other (about a robot diameter or more): at that spacing the wide kernel's
@@ -97,18 +99,35 @@ pub struct SettleParams {
     /// Fade the obstacle term f_obs over the same radius. Default true (docs/formation.md:
     /// held out, 190 against 177 of 300 formation trials).
     pub fade_obstacles: bool,
+    /// The slowest approach, m/s: farther than `stop_radius` from its target, a robot's
+    /// velocity state is raised to at least this speed (its direction kept). Default
+    /// [`crate::kinematics::TOIO_DEAD_ZONE_SPEED`] (0.0226 m/s): a toio's wheels do not turn
+    /// below it, so the spring's last centimetres (about `K_p d / K_d`, 0.03 m/s at 2 cm) were
+    /// lost in the dead zone and the robots stopped short. 0 switches it off.
+    pub min_speed: Real,
+    /// Where a robot may stop, m: within this distance of its target the slowest approach
+    /// does not apply. Default 0.005 m, under a quarter of the default tolerance (0.0225 m).
+    pub stop_radius: Real,
 }
 
 impl Default for SettleParams {
     fn default() -> Self {
-        SettleParams { body_reference: true, fade_radius: 0.5, fade_obstacles: true }
+        SettleParams {
+            body_reference: true,
+            fade_radius: 0.5,
+            fade_obstacles: true,
+            min_speed: crate::kinematics::TOIO_DEAD_ZONE_SPEED,
+            stop_radius: 0.005,
+        }
     }
 }
 
 impl SettleParams {
     /// Reject non-finite or out-of-range values, naming the field.
     pub fn validate(&self) -> Result<(), CoreError> {
-        check("settle.fade_radius", self.fade_radius, self.fade_radius >= 0.0, ">= 0 m")
+        check("settle.fade_radius", self.fade_radius, self.fade_radius >= 0.0, ">= 0 m")?;
+        check("settle.min_speed", self.min_speed, self.min_speed >= 0.0, ">= 0 m/s")?;
+        check("settle.stop_radius", self.stop_radius, self.stop_radius >= 0.0, ">= 0 m")
     }
 
     /// The weight of the swarm terms at distance `d` (m) from the robot's own target.

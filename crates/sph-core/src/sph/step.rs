@@ -376,6 +376,19 @@ impl SphController {
         if p.options.saturate {
             v = clamp_norm(v, p.v_max);
         }
+        // Settling: the slowest approach, so the last centimetres are not lost in the drive's
+        // dead zone (a velocity state of zero has no direction and stays zero).
+        if let (Some(s), Targets::PerRobot(_)) = (p.settle, &obs.targets)
+            && s.min_speed > 0.0
+        {
+            let sp = sqrt(v.norm_squared());
+            if sp > 1e-9
+                && sp < s.min_speed
+                && (target - reference).norm_squared() > s.stop_radius * s.stop_radius
+            {
+                v *= s.min_speed / sp;
+            }
+        }
         if !crate::math::is_finite(&v) {
             // Only reachable with overflowing input (|q| ~ 1e38): stop rather than emit NaN.
             v = Vector::zeros();
