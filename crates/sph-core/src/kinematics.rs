@@ -160,7 +160,7 @@ pub const TOIO_CAP_RADIUS: Real = 0.0225;
 pub const TOIO_SPEED_PER_UNIT: Real = 4.3 * crate::math::PI * 0.0125 / 60.0;
 
 /// The slowest wheel speed a toio Core Cube moves at, m/s: its firmware ignores motor speed
-/// values below 8 units (the dead zone), 8 × [`TOIO_SPEED_PER_UNIT`] ≈ 0.0226 m/s.
+/// values below 8 units (the dead zone), 8 × [`TOIO_SPEED_PER_UNIT`] ≈ 0.0225 m/s.
 pub const TOIO_DEAD_ZONE_SPEED: Real = 8.0 * TOIO_SPEED_PER_UNIT;
 
 #[cfg(test)]

@@ -101,7 +101,7 @@ pub struct SettleParams {
     pub fade_obstacles: bool,
     /// The slowest approach, m/s: farther than `stop_radius` from its target, a robot's
     /// velocity state is raised to at least this speed (its direction kept). Default
-    /// [`crate::kinematics::TOIO_DEAD_ZONE_SPEED`] (0.0226 m/s): a toio's wheels do not turn
+    /// [`crate::kinematics::TOIO_DEAD_ZONE_SPEED`] (0.0225 m/s): a toio's wheels do not turn
     /// below it, so the spring's last centimetres (about `K_p d / K_d`, 0.03 m/s at 2 cm) were
     /// lost in the dead zone and the robots stopped short. 0 switches it off.
     pub min_speed: Real,
