@@ -79,8 +79,9 @@ fn the_swarm_terms_fade_linearly_over_the_last_fade_radius() {
     }
 }
 
-/// With `fade_obstacles` the obstacle term of a point beside the robot fades like the swarm
-/// terms; without it, it keeps its full weight.
+/// With `fade_obstacles` the obstacle term of a point beside the robot fades as the square of
+/// the swarm terms' weight (0.2² at 0.1 m of a 0.5 m fade); without it, it keeps its full
+/// weight.
 #[test]
 fn the_obstacle_term_fades_with_fade_obstacles() {
     let robot = [RobotObservation::new(Vector::new(0.3, 0.4), 0.0)];
@@ -95,7 +96,7 @@ fn the_obstacle_term_fades_with_fade_obstacles() {
     let full = obstacle(None);
     assert!(full.x > 1e-3, "the point pushes the robot away: {full:?}");
     let faded = obstacle(Some(SettleParams::default()));
-    assert!((faded - full * 0.2).norm() < 1e-5 * full.norm(), "{faded:?} vs 0.2 × {full:?}");
+    assert!((faded - full * 0.04).norm() < 1e-5 * full.norm(), "{faded:?} vs 0.04 × {full:?}");
     let kept = obstacle(Some(SettleParams { fade_obstacles: false, ..SettleParams::default() }));
     assert_eq!(kept, full);
 }

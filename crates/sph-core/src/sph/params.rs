@@ -69,7 +69,7 @@ impl CirculationParams {
 ///   [`DiffDrive::offset`] ahead of the body, 12.5 mm for a toio: half a robot radius);
 /// - within `fade_radius` R of its target (distance d, from the same reference point), the
 ///   robot's swarm terms f_sph and f_rep are scaled by `d / R`, and with `fade_obstacles` its
-///   obstacle term f_obs too;
+///   obstacle term f_obs by `(d / R)²`;
 /// - farther than `stop_radius` from its target, its velocity state is at least `min_speed`
 ///   (the slowest the drive moves at).
 ///
@@ -96,8 +96,9 @@ pub struct SettleParams {
     /// of the order of 1/K_p m: 0.1 m left the shapes a few centimetres short
     /// (docs/formation.md, "Settling on the targets").
     pub fade_radius: Real,
-    /// Fade the obstacle term f_obs over the same radius. Default true (docs/formation.md:
-    /// held out, 190 against 177 of 300 formation trials).
+    /// Fade the obstacle term f_obs over the same radius, as `(d / R)²`: sooner than the swarm
+    /// terms, so that a robot whose target lies against an obstacle is not held by its points
+    /// on its neighbours' targets. Default true (docs/formation.md, "Settling on the targets").
     pub fade_obstacles: bool,
     /// The slowest approach, m/s: farther than `stop_radius` from its target, a robot's
     /// velocity state is raised to at least this speed (its direction kept). Default

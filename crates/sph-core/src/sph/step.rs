@@ -345,7 +345,8 @@ impl SphController {
             (Some(s), Targets::PerRobot(_)) => {
                 let b = if s.body_reference { obs.robots[i].position } else { q };
                 let w = s.weight(sqrt((target - b).norm_squared()));
-                (b, w, if s.fade_obstacles { w } else { 1.0 })
+                // f_obs fades as the square of the swarm terms' weight.
+                (b, w, if s.fade_obstacles { w * w } else { 1.0 })
             }
             _ => (q, 1.0, 1.0),
         };
