@@ -129,3 +129,34 @@ fn clearing_depth_is_validated_by_name() {
         other => panic!("expected InvalidParameter, got {other:?}"),
     }
 }
+
+/// With per-robot targets, robot 0 stalls against a wall with robot 1 beside it and a little
+/// ahead (0.060 m away, 66° off robot 0's missed motion: within the jam guard's reach and the
+/// neighbour guard's half plane, outside the jam guard's ±60° cone; the two robots' repulsion
+/// turns their commands apart, so a neighbour nearer 90° falls out of the half plane). With clearing on, robot 0 still detects the wall: points appear
+/// in front of it. Without clearing the neighbour guard drops its detections; robot 1, with no
+/// neighbour ahead, records its own either way.
+#[test]
+fn with_clearing_a_robot_beside_a_neighbour_still_detects_the_wall() {
+    let beside = Vector::new(0.025, 0.055);
+    // Points in front of robot 0 (below the midline between the two), and in front of robot 1.
+    let points = |clearing: Option<ClearingParams>| {
+        let d = SphParams::default();
+        let p = SphParams { detector: DetectorParams { clearing, ..d.detector }, ..d };
+        let mut c = SphController::new(p, 2).unwrap();
+        let robots = [RobotObservation::new(BODY, 0.0), RobotObservation::new(BODY + beside, 0.0)];
+        let targets = [TARGET, TARGET + beside];
+        let obs = Observation::new(&robots, Targets::PerRobot(&targets));
+        let mut out = [Command::default(); 2];
+        for _ in 0..20 {
+            c.step(&obs, &mut out).unwrap();
+        }
+        let mid = BODY.y + 0.5 * beside.y;
+        let own = c.collision_points().iter().filter(|q| q.y < mid).count();
+        (own, c.collision_points().len() - own)
+    };
+    let (own, other) = points(Some(ClearingParams::default()));
+    assert!(own > 0 && other > 0, "with clearing: {own} and {other}");
+    let (own, other) = points(None);
+    assert!(own == 0 && other > 0, "without clearing: {own} and {other}");
+}

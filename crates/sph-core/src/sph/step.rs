@@ -212,7 +212,10 @@ impl SphController {
     /// blocked or pushed by a neighbour misses motion towards that neighbour (a push from
     /// behind leaves `v' − v_cmd` pointing away from the pusher); a robot at a wall misses
     /// motion into the wall, where no robot is. With one goal for the whole swarm this guard
-    /// is off, so navigation keeps its numbers.
+    /// is off, so navigation keeps its numbers. With free-space clearing on, gap detections
+    /// skip it: clearing forgets the gap points a jostled crowd records once a body covers
+    /// their witness, while the guard would blind the front row of a crowd pressed against a
+    /// wall, whose robots all have a neighbour beside them (docs/formation.md, "Results").
     #[inline(always)]
     pub(super) fn record_detections(&mut self, obs: &Observation<'_>) {
         let targets = &obs.targets;
@@ -244,7 +247,10 @@ impl SphController {
             {
                 continue;
             }
+            // The neighbour guard on gap detections only without clearing, which forgets a
+            // jostled crowd's gap points after the fact.
             if let Some(g) = guard
+                && p.detector.clearing.is_none()
                 && self.neighbour_towards(slot, cmd - self.observed_velocity[i], g, NEIGHBOUR_GUARD_COS)
             {
                 continue;
