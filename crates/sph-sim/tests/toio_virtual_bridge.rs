@@ -35,6 +35,29 @@ fn run_blocking(
     bridge::block_on(bridge::run(c, cubes, field, cfg, &stop)).expect("runtime").expect("bridge")
 }
 
+/// `scenario` on virtual cubes over the Table II link (30 ± 20 ms, 5 % lost), seed `seed`,
+/// with a compensated `sph-obs` for its robots.
+fn ble_run(
+    scenario: &Scenario,
+    seed: u64,
+) -> (VirtualField, Vec<VirtualCube>, Box<dyn sph_core::controller::Controller>) {
+    let (field, cubes) =
+        VirtualField::placed(scenario, FRAME, seed, &VirtualOptions::toio_ble(seed)).expect("field");
+    (field, cubes, controller(ControllerKind::SphObs, scenario.robots.count, seed))
+}
+
+/// [`bridge::run_with_targets`] to completion on the current thread.
+fn run_with_plan_blocking(
+    c: &mut dyn sph_core::controller::Controller,
+    cubes: &mut [VirtualCube],
+    field: &mut VirtualField,
+    cfg: &BridgeConfig,
+    plan: &mut FormationRun,
+) -> Result<bridge::BridgeReport, BridgeError> {
+    let stop = AtomicBool::new(false);
+    bridge::block_on(bridge::run_with_targets(c, cubes, field, cfg, plan, &stop)).expect("runtime")
+}
+
 /// A real-robot field, sph-obs, 8 virtual cubes with 30 ± 20 ms and 5 % loss: the swarm
 /// reaches the goal, every motor write decodes as motor control with duration within the
 /// speed limit, and every cube is stopped at the end.
@@ -42,9 +65,7 @@ fn run_blocking(
 fn sph_obs_reaches_the_goal_through_virtual_cubes() {
     let scenario = Scenario::builtin("real_dense_pillar").expect("scenario");
     let seed = 0;
-    let (mut field, mut cubes) =
-        VirtualField::placed(&scenario, FRAME, seed, &VirtualOptions::toio_ble(seed)).expect("field");
-    let mut c = controller(ControllerKind::SphObs, 8, seed);
+    let (mut field, mut cubes, mut c) = ble_run(&scenario, seed);
     let mut cfg = toio::bridge_config(&scenario, FRAME);
     cfg.speed_limit = 0.2;
     let report = run_blocking(c.as_mut(), &mut cubes, &mut field, &cfg);
@@ -99,22 +120,10 @@ fn sph_obs_reaches_the_goal_through_virtual_cubes() {
 fn a_formation_is_formed_through_virtual_cubes() {
     let scenario = Scenario::builtin("formation_toio_8").expect("scenario");
     let seed = 0;
-    let (mut field, mut cubes) =
-        VirtualField::placed(&scenario, FRAME, seed, &VirtualOptions::toio_ble(seed)).expect("field");
-    let mut c = controller(ControllerKind::SphObs, 8, seed);
+    let (mut field, mut cubes, mut c) = ble_run(&scenario, seed);
     let cfg = toio::bridge_config(&scenario, FRAME);
     let mut plan = FormationRun::new(&scenario).expect("formation");
-    let stop = AtomicBool::new(false);
-    let report = bridge::block_on(bridge::run_with_targets(
-        c.as_mut(),
-        &mut cubes,
-        &mut field,
-        &cfg,
-        &mut plan,
-        &stop,
-    ))
-    .expect("runtime")
-    .expect("bridge");
+    let report = run_with_plan_blocking(c.as_mut(), &mut cubes, &mut field, &cfg, &mut plan).expect("bridge");
     assert_eq!(report.outcome, Outcome::Success);
     assert!(report.all_stopped());
     let mut assigned = plan.assignment().to_vec();
@@ -130,22 +139,10 @@ fn a_formation_is_formed_through_virtual_cubes() {
     assert!(rec.success && f.occupancy >= 0.95, "{f:?}");
 
     // A plan for another number of robots is refused before anything moves.
-    let other =
-        FormationRun::new(&Scenario::builtin("formation_ring_pillar").expect("scenario")).expect("formation");
-    let mut other = other;
-    let (mut field, mut cubes) =
-        VirtualField::placed(&scenario, FRAME, seed, &VirtualOptions::toio_ble(seed)).expect("field");
-    let mut c = controller(ControllerKind::SphObs, 8, seed);
-    let err = bridge::block_on(bridge::run_with_targets(
-        c.as_mut(),
-        &mut cubes,
-        &mut field,
-        &cfg,
-        &mut other,
-        &stop,
-    ))
-    .expect("runtime")
-    .unwrap_err();
+    let ring = Scenario::builtin("formation_ring_pillar").expect("scenario");
+    let mut other = FormationRun::new(&ring).expect("formation");
+    let (mut field, mut cubes, mut c) = ble_run(&scenario, seed);
+    let err = run_with_plan_blocking(c.as_mut(), &mut cubes, &mut field, &cfg, &mut other).unwrap_err();
     assert_eq!(err, BridgeError::TargetCount { targets: 20, links: 8 });
     assert!(field.writes(0).is_empty());
 }

@@ -345,16 +345,22 @@ impl SphController {
             Damping::PaperLiteral => -v_old,
         };
         let target = obs.targets.get(i);
-        // Per-robot targets with `settle`: the reference point, and the weights of the swarm
-        // terms and of the obstacle term.
-        let (reference, swarm, obsw) = match (p.settle, &obs.targets) {
+        // Per-robot targets with `settle`: the reference point and its distance to the target.
+        let settling = match (p.settle, &obs.targets) {
             (Some(s), Targets::PerRobot(_)) => {
                 let b = if s.body_reference { obs.robots[i].position } else { q };
-                let w = s.weight(sqrt((target - b).norm_squared()));
-                // f_obs fades as the square of the swarm terms' weight.
+                Some((s, b, sqrt((target - b).norm_squared())))
+            }
+            _ => None,
+        };
+        // The weights of the swarm terms and of the obstacle term (f_obs fades as the square of
+        // the swarm terms' weight).
+        let (reference, swarm, obsw) = match settling {
+            Some((s, b, d)) => {
+                let w = s.weight(d);
                 (b, w, if s.fade_obstacles { w * w } else { 1.0 })
             }
-            _ => (q, 1.0, 1.0),
+            None => (q, 1.0, 1.0),
         };
         let terms = ForceTerms {
             density: self.scratch.density[a],
@@ -374,7 +380,7 @@ impl SphController {
         };
         let terms = match p.circulation {
             Some(c) => ForceTerms {
-                circulation: circulation(&c, self.circulation[i].0, terms.obstacle, obs.targets.get(i) - q),
+                circulation: circulation(&c, self.circulation[i].0, terms.obstacle, target - q),
                 ..terms
             },
             None => terms,
@@ -385,15 +391,13 @@ impl SphController {
         }
         // Settling: the slowest approach, so the last centimetres are not lost in the drive's
         // dead zone (a velocity state of zero has no direction and stays zero).
-        if let (Some(s), Targets::PerRobot(_)) = (p.settle, &obs.targets)
-            && s.min_speed > 0.0
+        if let Some((st, _, d)) = settling
+            && st.min_speed > 0.0
+            && d > st.stop_radius
         {
             let sp = sqrt(v.norm_squared());
-            if sp > 1e-9
-                && sp < s.min_speed
-                && (target - reference).norm_squared() > s.stop_radius * s.stop_radius
-            {
-                v *= s.min_speed / sp;
+            if sp > 1e-9 && sp < st.min_speed {
+                v *= st.min_speed / sp;
             }
         }
         if !crate::math::is_finite(&v) {
