@@ -75,6 +75,8 @@ fn stagnation_records_a_point_where_a_still_robot_hovers() {
 fn stagnation_only(st: StagnationParams) -> SphParams {
     SphParams {
         detector: DetectorParams { threshold: 1.0e9, stagnation: Some(st), ..Default::default() },
+        // The straight pull of eq. 7: routing would lead the robot round a point ahead.
+        route: None,
         ..Default::default()
     }
 }

@@ -128,10 +128,12 @@ fn paper_and_default_differ_exactly_by_the_extensions() {
     assert_eq!(p.detector, DetectorParams::default());
     assert_eq!(p.repulsion_density, None);
     assert_eq!(p.settle, None);
+    assert_eq!(p.route, None);
     let with_ext = SphParams {
         goal_horizon: Some(0.05),
         repulsion_density: Some(39.0),
         settle: Some(sph_core::sph::SettleParams::default()),
+        route: Some(sph_core::sph::RouteParams::default()),
         detector: DetectorParams {
             gap: GapMeasure::Velocity,
             jam_guard: Some(0.075),

@@ -274,8 +274,8 @@ fn table_ii_trial(field_name: &str, seed: u64, set_b: bool, time_limit: Option<f
 /// Issue #5 (Table II through virtual cubes): with the link rule's detector tolerance at the
 /// Table II link (ζ = 0.4, I_thr = 3, also what the simulator's toio profile gets) sph-obs
 /// reaches the goal on seed 0, where set B's detector (ζ = 0.3, I_thr = 2) fails; over the
-/// same time set B records several times the points (false detections under the link's
-/// latency and jitter).
+/// same time set B records more points (false detections under the link's latency and jitter;
+/// measured 24 against 18 with routing, docs/extensions.md §9).
 #[test]
 fn table_ii_dense_pillar_needs_the_link_rule_detector() {
     let scenario = Scenario::builtin("real_dense_pillar").expect("scenario");
@@ -301,7 +301,7 @@ fn table_ii_dense_pillar_needs_the_link_rule_detector() {
     let set_b = table_ii_trial("real_dense_pillar", 0, true, Some(t.as_secs_f32()));
     assert_ne!(set_b.outcome, Outcome::Success);
     assert!(
-        set_b.collision_points.len() > 2 * tuned.collision_points.len(),
+        set_b.collision_points.len() > tuned.collision_points.len(),
         "set B {} points, tuned {} in {t:?}",
         set_b.collision_points.len(),
         tuned.collision_points.len()

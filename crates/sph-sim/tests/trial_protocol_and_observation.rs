@@ -234,9 +234,10 @@ fn compensated_sph_obs_makes_almost_no_false_detections_in_free_space_under_toio
         let raw_profile = RobotProfile { compensate: false, ..RobotProfile::TOIO };
         raw += run_trial(&s, c.as_mut(), &opts(raw_profile, seed)).unwrap().collision_points_detected;
     }
-    // The same runs without compensation detect thousands of phantom points (measured ≈ 2,800
-    // per trial): the test can fail.
-    assert!(raw > 1000 && with * 100 < raw, "with compensation {with}, without {raw}");
+    // The same runs without compensation detect hundreds of phantom points (measured 981 over
+    // the four trials; ≈ 2,800 per trial before routing led robots round them): the test can
+    // fail.
+    assert!(raw > 500 && with * 100 < raw, "with compensation {with}, without {raw}");
 }
 
 /// Shows each cycle what it is shown, commanding a wiggly path (no goal).

@@ -13,6 +13,7 @@ use crate::kinematics::DiffDrive;
 use crate::math::{Real, Vector};
 
 use super::params::SphParams;
+use super::route::RouteMap;
 use super::scratch::Scratch;
 use super::step::StepJob;
 
@@ -107,6 +108,12 @@ pub struct SphController {
     pub(super) terms: Vec<ForceTerms>,
     /// The instruction-set level the step runs on ([`Isa::detect`] unless set).
     pub(super) isa: Isa,
+    /// The shared distance field of [`super::RouteParams`] (empty without it).
+    pub(super) route: RouteMap,
+    /// What the routing field said to each robot this step (robot order; empty without it).
+    pub(super) routes: Vec<Option<super::route::Steer>>,
+    /// The sectors of f_obs this step ([`super::RouteParams::sectors`]; 0: the sum of eq. 13).
+    pub(super) sectors: u32,
 }
 
 impl SphController {
@@ -151,6 +158,9 @@ impl SphController {
             scratch: Scratch::default(),
             terms: Vec::new(),
             isa: Isa::detect(),
+            route: RouteMap::default(),
+            routes: Vec::new(),
+            sectors: 0,
         };
         c.reset();
         Ok(c)
@@ -213,6 +223,11 @@ impl SphController {
     /// ([`crate::detector::ClearingParams`]).
     pub fn cleared_points(&self) -> u64 {
         self.cleared
+    }
+
+    /// Number of times the routing field ([`super::RouteParams`]) was rebuilt so far.
+    pub fn route_builds(&self) -> u64 {
+        self.route.builds()
     }
 
     /// The force terms of every robot in the last step (original order).
@@ -285,6 +300,8 @@ impl Controller for SphController {
         self.terms.clear();
         self.terms.resize(n, ForceTerms::default());
         self.memory.clear();
+        self.route.clear();
+        self.routes.clear();
         self.point_grid_on = false;
         self.points_rev = None;
         self.witness_rev = None;

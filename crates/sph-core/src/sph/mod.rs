@@ -54,6 +54,7 @@ mod options;
 mod parallel;
 mod params;
 mod passes;
+mod route;
 mod scratch;
 mod step;
 
@@ -62,3 +63,4 @@ pub use options::{Damping, NeighborSearch, SphOptions, StressForm};
 pub use params::{
     CirculationParams, ReferenceAccelerations, SettleParams, SphParams, crowd_density, rest_density_hex,
 };
+pub use route::RouteParams;

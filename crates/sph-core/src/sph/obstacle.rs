@@ -10,6 +10,9 @@ use super::options::NeighborSearch;
 /// the x86-64 baseline; NEON).
 pub(super) const LANES: usize = 4;
 
+/// The most sectors [`super::RouteParams::sectors`] may have.
+pub(super) const MAX_SECTORS: usize = 32;
+
 /// Below this many collision points the obstacle term scans them all; above, a grid is used.
 pub(super) const POINT_GRID_THRESHOLD: usize = 48;
 
@@ -54,6 +57,9 @@ impl SphController {
         } else {
             [(0, ox.len() as u32), (0, 0), (0, 0)]
         };
+        if self.sectors > 0 {
+            return self.obstacle_force_sectors(q, ranges, reach, inv_delta, self.sectors);
+        }
         let (mut fx, mut fy) = (0.0, 0.0);
         for (lo, hi) in ranges {
             let (lo, hi) = (lo as usize, hi as usize);
@@ -69,6 +75,50 @@ impl SphController {
                     fx += dx * c;
                     fy += dy * c;
                 }
+            }
+        }
+        self.obstacle_gain(fx, fy)
+    }
+
+    /// f_obs from the nearest acting point in each of `sectors` equal sectors round `q`
+    /// ([`super::RouteParams::sectors`]); ties keep the earlier point in scan order.
+    #[inline(always)]
+    fn obstacle_force_sectors(
+        &self,
+        q: Vector,
+        ranges: [(u32, u32); 3],
+        reach: Real,
+        inv_delta: Real,
+        sectors: u32,
+    ) -> Vector {
+        let (ox, oy) = (&self.scratch.point_x, &self.scratch.point_y);
+        let k = self.obstacle_kernel;
+        let rmin2 = self.params.r_min_obs * self.params.r_min_obs;
+        let n = (sectors as usize).clamp(1, MAX_SECTORS);
+        let mut best = [(Real::INFINITY, 0.0, 0.0); MAX_SECTORS];
+        let width = 2.0 * core::f32::consts::PI as Real / n as Real;
+        for (lo, hi) in ranges {
+            let (lo, hi) = (lo as usize, hi as usize);
+            for (&cx, &cy) in ox[lo.min(hi)..hi].iter().zip(&oy[lo.min(hi)..hi]) {
+                let (dx, dy) = (q.x - cx, q.y - cy);
+                let r2 = dx * dx + dy * dy;
+                if !point_acts(&k, r2, reach) {
+                    continue;
+                }
+                // Sectors centred on the axes (a wall along an axis is met head on, symmetrically).
+                let a = crate::math::atan2(dy, dx) + core::f32::consts::PI as Real + 0.5 * width;
+                let sct = ((a / width) as usize) % n;
+                if r2 < best[sct].0 {
+                    best[sct] = (r2, dx, dy);
+                }
+            }
+        }
+        let (mut fx, mut fy) = (0.0, 0.0);
+        for &(r2, dx, dy) in &best[..n] {
+            if r2.is_finite() {
+                let c = point_factor(&k, r2, rmin2, reach, inv_delta);
+                fx += dx * c;
+                fy += dy * c;
             }
         }
         self.obstacle_gain(fx, fy)
@@ -90,6 +140,7 @@ impl SphController {
     #[inline(always)]
     pub(super) fn point_side(&self) -> bool {
         self.params.detector.enabled
+            && self.sectors == 0
             && self.params.search == NeighborSearch::Grid
             && self.obstacle_kernel.cutoff <= self.kernel.cutoff
     }

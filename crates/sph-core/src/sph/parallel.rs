@@ -179,6 +179,7 @@ impl SphController {
         self.record_detections(obs);
         self.clear_covered(obs);
         self.refresh_points();
+        self.refresh_route(obs);
         self.stress_par(count);
         self.force_par(count);
         let point_side = self.point_side();
@@ -402,6 +403,8 @@ impl SphController {
                 }
             });
         }
+        Self::clamp_routed_pressure(&params, &self.routes, &s.slot_of, &mut s.pressure);
+        let chunks = &s.chunks;
         let (l, pressure, density) = (&s.vel_grad, &s.pressure, &s.density);
         split(&mut s.slots[..count], chunks).into_par_iter().enumerate().for_each(|(c, slots)| {
             let lo = chunks[c].lo;

@@ -10,6 +10,7 @@ use crate::kinematics::DiffDrive;
 use crate::math::Real;
 
 use super::options::{NeighborSearch, SphOptions};
+use super::route::RouteParams;
 
 /// Extension: a tangential term that makes a robot follow the obstacles it has inferred.
 ///
@@ -221,6 +222,9 @@ pub struct SphParams {
     /// Extension (not in the paper): how a robot settles on its own target with per-robot
     /// targets, see [`SettleParams`]. `None` (the paper): as with one goal.
     pub settle: Option<SettleParams>,
+    /// Extension (not in the paper): the goal pull routed round the inferred walls, see
+    /// [`RouteParams`]. `None` (the paper): the straight pull of eq. 7.
+    pub route: Option<RouteParams>,
     /// Regulariser of the 1/r of eq. 6, m: r ← max(r, r_min). Default 0.001 (docs/paper-notes.md §6
     /// item 7).
     pub r_min_rep: Real,
@@ -262,6 +266,7 @@ impl Default for SphParams {
             goal_horizon: Some(0.05),
             circulation: None,
             settle: Some(SettleParams::default()),
+            route: Some(RouteParams::default()),
             r_min_rep: 0.001,
             r_min_obs: 0.005,
             robot_radius: crate::kinematics::TOIO_CAP_RADIUS,
@@ -291,6 +296,7 @@ impl SphParams {
             goal_horizon: None,
             circulation: None,
             settle: None,
+            route: None,
             detector: DetectorParams::default(),
             memory: MemoryParams::default(),
             options: SphOptions::default(),
@@ -335,6 +341,10 @@ impl SphParams {
         if let Some(s) = &self.settle {
             s.validate()?;
         }
+        if let Some(r) = &self.route {
+            r.validate()?;
+        }
+
         if let Some(r) = self.repulsion_density {
             check("repulsion_density", r, r > 0.0, "> 0 m^-2")?;
         }

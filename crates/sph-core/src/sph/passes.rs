@@ -36,6 +36,25 @@ impl SphController {
         }
     }
 
+    /// With routing and `no_cohesion_when_routed` ([`super::RouteParams`]): a robot the field
+    /// routes (its straight way to the goal is blocked) gets no negative pressure.
+    #[inline(always)]
+    pub(super) fn clamp_routed_pressure(
+        p: &SphParams,
+        routes: &[Option<super::route::Steer>],
+        slot_of: &[u32],
+        pressure: &mut [Real],
+    ) {
+        let Some(rp) = p.route.filter(|r| r.no_cohesion_when_routed) else { return };
+        for (i, r) in routes.iter().enumerate() {
+            if r.is_some_and(|st| st.travel > rp.cohesion_detour * st.straight)
+                && let Some(pr) = slot_of.get(i).and_then(|&a| pressure.get_mut(a as usize))
+            {
+                *pr = pr.max(0.0);
+            }
+        }
+    }
+
     /// Pass 1: the pair list and the density, in slot order. Each unordered pair of
     /// neighbours is found once (a forward half shell of cells), filtered on the squared
     /// distance, and its kernel evaluated once in one contiguous (vectorising) loop.
@@ -97,6 +116,7 @@ impl SphController {
         // Every entry is written below: resizing (not clearing) sets no memory in steady state.
         s.pressure.resize(count, 0.0);
         Self::pressures(&self.params, &s.density[..count], &mut s.pressure[..count]);
+        Self::clamp_routed_pressure(&self.params, &self.routes, &s.slot_of, &mut s.pressure);
         s.vel_grad.clear();
         s.vel_grad.resize(count, [0.0; 4]);
         let l = &mut s.vel_grad[..count];

@@ -97,6 +97,7 @@ impl SphController {
         self.record_detections(obs);
         self.clear_covered(obs);
         self.refresh_points();
+        self.refresh_route(obs);
         self.pass_stress(count);
         self.pass_force(count);
         let point_side = self.point_side();
@@ -368,7 +369,7 @@ impl SphController {
             sph: Vector::new(self.scratch.sph_rep_force[a][0], self.scratch.sph_rep_force[a][1]) * swarm,
             repulsion: Vector::new(self.scratch.sph_rep_force[a][2], self.scratch.sph_rep_force[a][3])
                 * (p.k_rep * swarm),
-            position: (target - reference) * p.k_p - damped * p.k_d,
+            position: self.pull(obs, i, target, reference) * p.k_p - damped * p.k_d,
             obstacle: if point_side {
                 self.obstacle_gain(self.scratch.obstacle_x[a], self.scratch.obstacle_y[a])
             } else if p.detector.enabled {
@@ -405,6 +406,51 @@ impl SphController {
             v = Vector::zeros();
         }
         Some((v, terms))
+    }
+
+    /// The displacement eq. 7 pulls robot `i` along: `target − reference`, or with routing
+    /// ([`super::RouteParams`]) the field's direction at the travel distance where the
+    /// straight way is blocked.
+    #[inline(always)]
+    fn pull(&self, obs: &Observation<'_>, i: usize, target: Vector, reference: Vector) -> Vector {
+        match (&self.params.route, &obs.targets) {
+            (Some(_), Targets::Single(_)) => match self.routes.get(i).copied().flatten() {
+                Some(st) => st.dir * st.travel,
+                None => target - reference,
+            },
+            _ => target - reference,
+        }
+    }
+
+    /// Rebuild the routing field ([`super::RouteParams`]) when it is due; one goal only.
+    #[inline(always)]
+    pub(super) fn refresh_route(&mut self, obs: &Observation<'_>) {
+        self.sectors = 0;
+        let (Some(rp), Targets::Single(goal)) = (&self.params.route, &obs.targets) else { return };
+        if !rp.enabled {
+            return;
+        }
+        self.sectors = rp.sectors;
+        let clearing = self.params.detector.clearing.is_some();
+        let ws = self.memory.witnesses();
+        let robots = (0..self.n).filter(|&i| obs.is_active(i)).map(|i| obs.robots[i].position);
+        self.route.update(
+            rp,
+            *goal,
+            self.memory.revision(),
+            self.memory.points(),
+            |k| !clearing || ws[k].is_some(),
+            robots,
+        );
+        let rp = *rp;
+        self.routes.clear();
+        if !self.route.any_blocked() {
+            return;
+        }
+        for i in 0..self.n {
+            let st = if obs.is_active(i) { self.route.steer(&rp, self.centres[i]) } else { None };
+            self.routes.push(st);
+        }
     }
 
     /// The conversion (eq. 15) of every robot's velocity state, in a loop of its own: it

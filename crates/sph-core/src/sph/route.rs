@@ -1,0 +1,566 @@
+//! Extension: routing round the inferred walls ([`RouteParams`]): a distance field from the goal
+//! over a coarse grid of what the gap points have revealed, shared by the swarm.
+
+use alloc::vec::Vec;
+
+use crate::error::{CoreError, check};
+use crate::math::{Real, Vector, sqrt};
+
+/// Extension: route the goal pull round the walls the swarm has found (one goal only).
+///
+/// **What.** The swarm shares a grid of side `cell` over the goal, the robots and the points:
+/// - *drawn*: every cell whose centre lies within `inflate` of a gap point (a point with a
+///   witness, [`crate::detector::ClearingParams`]; every point without clearing), or of the
+///   segment joining two gap points less than `join` apart;
+/// - *visited*: every cell a robot's body centre has stood on, which is free whatever the points
+///   say (a cell is *blocked* if drawn and not visited);
+/// - unknown space is free, but a step onto a cell no robot has visited costs `unknown_cost`
+///   times more, so the field prefers the ways robots have taken.
+///
+/// The travel cost from the goal to every cell is found by Dijkstra's method over the
+/// 8-connected grid (orthogonal step 5, diagonal 7, no corner cutting), rebuilt when the points
+/// changed or a visit opened a drawn cell, at most every `refresh` cycles. A robot whose
+/// straight run of cells to the goal crosses a blocked cell is *routed*: its eq. 7 pull aims at
+/// the cell `lookahead` steps down the field, with the magnitude eq. 7 gives at its travel
+/// distance. A routed robot whose travel exceeds `cohesion_detour` times its straight distance
+/// loses its negative pressure (`no_cohesion_when_routed`). With the field on, f_obs is the
+/// nearest point per sector (`sectors`).
+///
+/// **Why.** The points repel locally, so a swarm that entered a chamber whose exit lies away
+/// from the goal rests in it: the goal pull and the points balance, and no local term turns it
+/// back. The field says where the way round what the swarm has found begins, and the visits say
+/// where robots have already been. The swarm's cohesion would pull a robot behind an inferred
+/// wall towards the crowd on the other side, into the wall. It uses the points and the robots'
+/// own positions, never the obstacles. Measured in `docs/extensions.md` §9.
+///
+/// Stagnation points (no witness) are left off the grid: they mark where robots hovered.
+/// Per-robot targets (a formation) keep the straight pull and the sum of eq. 13.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct RouteParams {
+    /// Whether the field is used (`false`: the straight pull, as without routing, so a scenario
+    /// file can switch it off). Default true.
+    pub enabled: bool,
+    /// Grid cell side, m. Default 0.02 (under a robot radius, so a passage a robot fits
+    /// through keeps a free cell).
+    pub cell: Real,
+    /// Radius round a gap point within which cells are blocked, m. Default 0.03 (points up to
+    /// 6 cm apart along a wall close it).
+    pub inflate: Real,
+    /// Two gap points closer than this are joined by a blocked segment, m. Default 0.07 (a
+    /// robot diameter and a half: a wall touched every few centimetres is closed, a gap a
+    /// robot fits through between two touched wall ends is not).
+    pub join: Real,
+    /// Free margin of the grid round the goal, the robots and the points, m. Default 0.3.
+    pub margin: Real,
+    /// Least number of cycles between two rebuilds. Default 5 (0.5 s at Δt = 0.1 s).
+    pub refresh: u32,
+    /// Cost factor of a step onto a cell no robot has stood on (dimensionless, ≥ 1): the field
+    /// prefers the ways robots have taken. Default 4.
+    pub unknown_cost: u32,
+    /// With the field on, f_obs comes from the nearest acting point in each of this many equal
+    /// sectors round the robot (at most 32), instead of the sum of eq. 13 over every point; 0:
+    /// the sum. Default 16 (22.5° sectors).
+    ///
+    /// Why: eq. 13 sums over every point in the wide kernel's support, so a wall repels by how
+    /// often it was hit, and the points a crowd leaves round a passage come to outweigh the goal
+    /// pull and hold the robots that come later. The nearest point per direction makes the
+    /// repulsion follow where the inferred obstacles are, which is all it has to do once the
+    /// field, not the accumulation of points, takes the swarm out of pockets.
+    pub sectors: u32,
+    /// Whether a routed robot gets no negative pressure (no SPH cohesion): the swarm beyond an
+    /// inferred wall does not pull it into the wall. Default true.
+    pub no_cohesion_when_routed: bool,
+    /// A routed robot loses its cohesion only if its travel distance exceeds its straight
+    /// distance to the goal by this factor (dimensionless, ≥ 1): a detour round a pillar keeps
+    /// the swarm together, a way out of a chamber does not. Default 1.2.
+    pub cohesion_detour: Real,
+    /// Cells down the field the pull aims at. Default 8 (0.16 m at the default cell).
+    pub lookahead: u32,
+    /// Largest grid, cells; a larger one is not built and the pull stays straight. Default
+    /// 4,000,000 (16 MB of grid).
+    pub max_cells: u32,
+}
+
+impl Default for RouteParams {
+    fn default() -> Self {
+        RouteParams {
+            enabled: true,
+            sectors: 16,
+            cell: 0.02,
+            inflate: 0.03,
+            join: 0.07,
+            unknown_cost: 4,
+            no_cohesion_when_routed: true,
+            cohesion_detour: 1.2,
+            margin: 0.3,
+            refresh: 5,
+            lookahead: 8,
+            max_cells: 4_000_000,
+        }
+    }
+}
+
+impl RouteParams {
+    /// Reject non-finite or out-of-range values, naming the field.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        check(
+            "route.sectors",
+            self.sectors as Real,
+            self.sectors <= super::obstacle::MAX_SECTORS as u32,
+            "0 to 32",
+        )?;
+        check("route.cell", self.cell, self.cell > 0.0, "> 0 m")?;
+        check("route.inflate", self.inflate, self.inflate >= 0.0, ">= 0 m")?;
+        check("route.join", self.join, self.join >= 0.0, ">= 0 m")?;
+        check("route.margin", self.margin, self.margin >= 0.0, ">= 0 m")?;
+        check("route.lookahead", self.lookahead as Real, self.lookahead >= 1, ">= 1 cell")?;
+        check("route.unknown_cost", self.unknown_cost as Real, self.unknown_cost >= 1, ">= 1")?;
+        check("route.cohesion_detour", self.cohesion_detour, self.cohesion_detour >= 1.0, ">= 1")?;
+        check("route.max_cells", self.max_cells as Real, self.max_cells >= 1, ">= 1 cell")
+    }
+}
+
+/// Travel cost of an orthogonal step.
+const ORTH: u32 = 5;
+/// Travel cost of a diagonal step (≈ 5√2).
+const DIAG: u32 = 7;
+/// Cost of a cell not reached from the goal.
+const UNREACHED: u32 = u32::MAX;
+/// `RouteMap::los`: not yet known, clear, blocked.
+const LOS_UNKNOWN: u8 = 0;
+const LOS_CLEAR: u8 = 1;
+const LOS_BLOCKED: u8 = 2;
+/// The 8 neighbour offsets with their costs; the orthogonal ones first.
+const STEPS: [(i32, i32, u32); 8] = [
+    (1, 0, ORTH),
+    (-1, 0, ORTH),
+    (0, 1, ORTH),
+    (0, -1, ORTH),
+    (1, 1, DIAG),
+    (1, -1, DIAG),
+    (-1, 1, DIAG),
+    (-1, -1, DIAG),
+];
+
+/// What the field says to one robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Steer {
+    /// Unit direction of the pull.
+    pub(super) dir: Vector,
+    /// Travel distance to the goal along the field, m.
+    pub(super) travel: Real,
+    /// Straight distance from the robot to the goal, m.
+    pub(super) straight: Real,
+}
+
+/// The shared distance field of [`RouteParams`].
+#[derive(Debug, Clone, Default)]
+pub(super) struct RouteMap {
+    /// Lower-left corner of cell (0, 0), m.
+    origin: Vector,
+    /// Cell (0, 0) on the lattice of `cell`-wide cells from the world origin.
+    origin_cell: (i32, i32),
+    /// Whether each cell is drawn (near a gap point or their joins), row-major.
+    drawn: Vec<bool>,
+    /// Whether a robot's body centre has stood on each cell.
+    visited: Vec<bool>,
+    /// Whether a visit opened a drawn cell since the last rebuild.
+    dirty: bool,
+    /// The grid would be larger than `max_cells`: every pull stays straight.
+    disabled: bool,
+    /// Cells along x and y.
+    nx: usize,
+    ny: usize,
+    /// Cell side, m.
+    cell: Real,
+    /// Whether each cell is blocked (drawn and not visited), row-major.
+    blocked: Vec<bool>,
+    /// Travel cost of each cell from the goal (`UNREACHED` if none).
+    dist: Vec<u32>,
+    /// Whether the straight run from each cell to the goal is clear (`LOS_*`), filled lazily.
+    los: Vec<u8>,
+    /// The goal's cell.
+    goal_cell: (i32, i32),
+    /// The goal the field was built for.
+    goal: Vector,
+    /// The memory revision the field was built for.
+    built_rev: Option<u64>,
+    /// Cycles since the last rebuild.
+    since: u32,
+    /// Whether any cell is blocked (otherwise every pull stays straight).
+    any_blocked: bool,
+    /// Dial's queue.
+    buckets: Vec<Vec<u32>>,
+    /// Number of rebuilds so far.
+    builds: u64,
+    /// What the last rebuild drew: the blocking points, m.
+    sources: Vec<Vector>,
+    /// The drawn sources' cell grid (side `join`), to find the pairs to join.
+    joins: crate::grid::CellGrid,
+}
+
+impl RouteMap {
+    /// Forget the field.
+    pub(super) fn clear(&mut self) {
+        *self = RouteMap { buckets: core::mem::take(&mut self.buckets), ..RouteMap::default() };
+        self.built_rev = None;
+        self.since = 0;
+        self.any_blocked = false;
+        self.nx = 0;
+        self.ny = 0;
+        self.builds = 0;
+    }
+
+    /// Whether any cell is blocked (otherwise no robot is routed).
+    pub(super) fn any_blocked(&self) -> bool {
+        self.any_blocked
+    }
+
+    /// Number of rebuilds so far.
+    pub(super) fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// Mark the cells under the robots' bodies as visited, and rebuild the field if the points
+    /// changed or a visit opened a drawn cell (at most every `refresh` cycles), the goal moved,
+    /// or the grid had to grow. `points` with `blocking(k)` true are drawn; `bodies` are the
+    /// body centres of the active robots.
+    pub(super) fn update(
+        &mut self,
+        p: &RouteParams,
+        goal: Vector,
+        rev: u64,
+        points: &[Vector],
+        blocking: impl Fn(usize) -> bool,
+        bodies: impl Iterator<Item = Vector> + Clone,
+    ) {
+        if self.disabled {
+            return;
+        }
+        self.since = self.since.saturating_add(1);
+        let grew = self.cover(p, core::iter::once(goal).chain(bodies.clone()));
+        for b in bodies {
+            if let Some((i, j)) = self.cell_of(b)
+                && let Some(idx) = self.flat(i, j)
+                && !self.visited[idx]
+            {
+                self.visited[idx] = true;
+                self.dirty |= self.drawn[idx] || p.unknown_cost > 1;
+            }
+        }
+        let stale = (self.built_rev != Some(rev) || self.dirty) && self.since >= p.refresh;
+        let moved = self.built_rev.is_some() && goal != self.goal;
+        if !(stale || moved || grew) || self.disabled {
+            return;
+        }
+        // What is drawn: the blocking points, joined pairwise within `join`.
+        let mut sources = core::mem::take(&mut self.sources);
+        sources.clear();
+        sources.extend(points.iter().enumerate().filter(|&(k, _)| blocking(k)).map(|(_, &c)| c));
+        self.cover(p, sources.iter().copied());
+        if self.disabled {
+            self.sources = sources;
+            return;
+        }
+        self.since = 0;
+        self.dirty = false;
+        self.built_rev = Some(rev);
+        self.goal = goal;
+        self.builds += 1;
+        self.drawn.iter_mut().for_each(|d| *d = false);
+        let mut joins = core::mem::take(&mut self.joins);
+        if p.join > 0.0 {
+            joins.build(&sources, p.join, |_| true);
+        }
+        let order = joins.order();
+        for (k, &c) in sources.iter().enumerate() {
+            self.draw_segment(p.inflate, c, c);
+            if p.join <= 0.0 {
+                continue;
+            }
+            // Each pair once: join k to the later sources within reach.
+            for (lo, hi) in joins.candidate_ranges(&c) {
+                for &m in &order[lo as usize..hi as usize] {
+                    let m = m as usize;
+                    if m > k && (sources[m] - c).norm_squared() < p.join * p.join {
+                        self.draw_segment(p.inflate, c, sources[m]);
+                    }
+                }
+            }
+        }
+        self.joins = joins;
+        self.sources = sources;
+        // A cell a body has stood on is free, whatever the points say.
+        self.any_blocked = false;
+        for ((b, &d), &v) in self.blocked.iter_mut().zip(&self.drawn).zip(&self.visited) {
+            *b = d && !v;
+            self.any_blocked |= *b;
+        }
+        self.goal_cell = self.index_of(goal);
+        self.solve(p.unknown_cost);
+    }
+
+    /// Grow the grid (keeping its cells and visits) until every point of `pts` lies at least
+    /// half the margin inside it; returns whether it grew. Past `max_cells` the field is
+    /// switched off for good.
+    fn cover(&mut self, p: &RouteParams, pts: impl Iterator<Item = Vector>) -> bool {
+        let cell = p.cell;
+        let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
+        let half = p.margin * 0.5;
+        let mut outside = false;
+        for q in pts {
+            let inside = self.nx > 0
+                && q.x - half >= self.origin.x
+                && q.y - half >= self.origin.y
+                && q.x + half < self.origin.x + self.nx as Real * cell
+                && q.y + half < self.origin.y + self.ny as Real * cell;
+            outside |= !inside;
+            let (i0, j0) =
+                (libm_floor((q.x - p.margin) / cell) as i32, libm_floor((q.y - p.margin) / cell) as i32);
+            let (i1, j1) =
+                (libm_floor((q.x + p.margin) / cell) as i32, libm_floor((q.y + p.margin) / cell) as i32);
+            lo = (lo.0.min(i0), lo.1.min(j0));
+            hi = (hi.0.max(i1), hi.1.max(j1));
+        }
+        if !outside {
+            return false;
+        }
+        self.cell = cell;
+        if self.nx > 0 {
+            let (oi, oj) = self.origin_cell;
+            lo = (lo.0.min(oi), lo.1.min(oj));
+            hi = (hi.0.max(oi + self.nx as i32 - 1), hi.1.max(oj + self.ny as i32 - 1));
+        }
+        let (nx, ny) = ((hi.0 - lo.0 + 1) as usize, (hi.1 - lo.1 + 1) as usize);
+        if nx.saturating_mul(ny) > p.max_cells as usize {
+            self.disabled = true;
+            self.any_blocked = false;
+            return false;
+        }
+        let mut visited = alloc::vec![false; nx * ny];
+        let (oi, oj) = self.origin_cell;
+        for j in 0..self.ny {
+            for i in 0..self.nx {
+                if self.visited[j * self.nx + i] {
+                    let (gi, gj) = ((oi + i as i32 - lo.0) as usize, (oj + j as i32 - lo.1) as usize);
+                    visited[gj * nx + gi] = true;
+                }
+            }
+        }
+        self.visited = visited;
+        (self.origin_cell, self.nx, self.ny) = (lo, nx, ny);
+        self.origin = Vector::new(lo.0 as Real * cell, lo.1 as Real * cell);
+        self.drawn.clear();
+        self.drawn.resize(nx * ny, false);
+        self.blocked.clear();
+        self.blocked.resize(nx * ny, false);
+        self.dist.clear();
+        self.dist.resize(nx * ny, UNREACHED);
+        self.any_blocked = false;
+        self.built_rev = None;
+        true
+    }
+
+    /// Draw every cell whose centre lies within `inflate` of the segment `a`–`b`.
+    fn draw_segment(&mut self, inflate: Real, a: Vector, b: Vector) {
+        let reach = (inflate / self.cell) as i32 + 1;
+        let (ia, ja) = self.index_of(a);
+        let (ib, jb) = self.index_of(b);
+        let ab = b - a;
+        let len2 = ab.norm_squared();
+        for j in ja.min(jb) - reach..=ja.max(jb) + reach {
+            for i in ia.min(ib) - reach..=ia.max(ib) + reach {
+                let Some(idx) = self.flat(i, j) else { continue };
+                let c = self.centre(i, j);
+                let t = if len2 > 0.0 { ((c - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+                if (c - (a + ab * t)).norm_squared() <= inflate * inflate {
+                    self.drawn[idx] = true;
+                }
+            }
+        }
+    }
+
+    /// Dijkstra's method from the goal cell with Dial's bucket queue (integer costs ≤ 7).
+    fn solve(&mut self, unknown: u32) {
+        let buckets = (DIAG * unknown) as usize + 1;
+        self.dist.clear();
+        self.dist.resize(self.nx * self.ny, UNREACHED);
+        self.los.clear();
+        self.los.resize(self.nx * self.ny, LOS_UNKNOWN);
+        self.buckets.resize(buckets, Vec::new());
+        self.buckets.iter_mut().for_each(Vec::clear);
+        let Some(g) = self.flat(self.goal_cell.0, self.goal_cell.1) else { return };
+        self.dist[g] = 0;
+        self.buckets[0].push(g as u32);
+        let mut pending = 1usize;
+        let mut cur: u32 = 0;
+        while pending > 0 {
+            let b = cur as usize % buckets;
+            while let Some(c) = self.buckets[b].pop() {
+                pending -= 1;
+                let c = c as usize;
+                if self.dist[c] != cur {
+                    continue;
+                }
+                let (i, j) = ((c % self.nx) as i32, (c / self.nx) as i32);
+                for &(di, dj, cost) in &STEPS {
+                    let Some(n) = self.passable(i, j, di, dj) else { continue };
+                    let nd = cur + if self.visited[n] { cost } else { cost * unknown };
+                    if nd < self.dist[n] {
+                        self.dist[n] = nd;
+                        self.buckets[nd as usize % buckets].push(n as u32);
+                        pending += 1;
+                    }
+                }
+            }
+            cur += 1;
+        }
+    }
+
+    /// The flat index of the neighbour `(i + di, j + dj)` if it is free and, for a diagonal
+    /// step, both cells it cuts past are free.
+    fn passable(&self, i: i32, j: i32, di: i32, dj: i32) -> Option<usize> {
+        let n = self.flat(i + di, j + dj)?;
+        if self.blocked[n] {
+            return None;
+        }
+        if di != 0 && dj != 0 {
+            let a = self.flat(i + di, j)?;
+            let b = self.flat(i, j + dj)?;
+            if self.blocked[a] || self.blocked[b] {
+                return None;
+            }
+        }
+        Some(n)
+    }
+
+    /// The unit direction robot at `q` should be pulled in and its travel distance to the goal,
+    /// m; `None` where the straight pull is as short (or the field says nothing).
+    pub(super) fn steer(&mut self, p: &RouteParams, q: Vector) -> Option<Steer> {
+        if !self.any_blocked {
+            return None;
+        }
+        let (i, j) = self.cell_of(q)?;
+        let mut at = self.flat(i, j)?;
+        // Whether the straight way from this cell is clear, computed once per cell and build.
+        let clear = match self.los[at] {
+            LOS_CLEAR => true,
+            LOS_BLOCKED => false,
+            _ => {
+                let c = self.clear_line(i, j, self.goal_cell.0, self.goal_cell.1);
+                self.los[at] = if c { LOS_CLEAR } else { LOS_BLOCKED };
+                c
+            }
+        };
+        if clear {
+            return None;
+        }
+        if self.dist[at] == UNREACHED {
+            // Inside a blocked rim (pressed against a wall): start from the best cell nearby.
+            let mut best = None;
+            for dj in -3..=3 {
+                for di in -3..=3 {
+                    if let Some(n) = self.flat(i + di, j + dj)
+                        && self.dist[n] != UNREACHED
+                        && best.is_none_or(|b: usize| self.dist[n] < self.dist[b])
+                    {
+                        best = Some(n);
+                    }
+                }
+            }
+            at = best?;
+        }
+        let d = self.dist[at];
+        for _ in 0..p.lookahead {
+            let (ci, cj) = ((at % self.nx) as i32, (at / self.nx) as i32);
+            let mut next = at;
+            for &(di, dj, _) in &STEPS {
+                if let Some(n) = self.passable(ci, cj, di, dj)
+                    && self.dist[n] < self.dist[next]
+                {
+                    next = n;
+                }
+            }
+            if next == at {
+                break;
+            }
+            at = next;
+        }
+        let aim = self.centre((at % self.nx) as i32, (at / self.nx) as i32) - q;
+        let len = sqrt(aim.norm_squared());
+        if len < 1e-6 {
+            return None;
+        }
+        let straight = sqrt((self.goal - q).norm_squared());
+        Some(Steer { dir: aim / len, travel: d as Real / ORTH as Real * self.cell, straight })
+    }
+
+    /// Whether the straight run of cells from `(i0, j0)` to `(i1, j1)` crosses no blocked
+    /// cell (cells off the grid count as free).
+    fn clear_line(&self, i0: i32, j0: i32, i1: i32, j1: i32) -> bool {
+        let (dx, dy) = ((i1 - i0).abs(), (j1 - j0).abs());
+        let (sx, sy) = ((i1 - i0).signum(), (j1 - j0).signum());
+        let (mut i, mut j, mut err) = (i0, j0, dx - dy);
+        loop {
+            if self.flat(i, j).is_some_and(|n| self.blocked[n]) {
+                return false;
+            }
+            if i == i1 && j == j1 {
+                return true;
+            }
+            // A step that moves both ways also checks the two cells it passes between.
+            let e2 = 2 * err;
+            let (step_x, step_y) = (e2 > -dy, e2 < dx);
+            if step_x && step_y {
+                let side = |a: i32, b: i32| self.flat(a, b).is_some_and(|n| self.blocked[n]);
+                if side(i + sx, j) || side(i, j + sy) {
+                    return false;
+                }
+            }
+            if step_x {
+                err -= dy;
+                i += sx;
+            }
+            if step_y {
+                err += dx;
+                j += sy;
+            }
+        }
+    }
+
+    /// The cell of `q`, if it lies on the grid.
+    fn cell_of(&self, q: Vector) -> Option<(i32, i32)> {
+        let (i, j) = self.index_of(q);
+        self.flat(i, j).map(|_| (i, j))
+    }
+
+    /// The (unbounded) cell indices of `q`.
+    fn index_of(&self, q: Vector) -> (i32, i32) {
+        if self.cell <= 0.0 {
+            return (-1, -1);
+        }
+        (
+            libm_floor((q.x - self.origin.x) / self.cell) as i32,
+            libm_floor((q.y - self.origin.y) / self.cell) as i32,
+        )
+    }
+
+    /// The flat index of cell `(i, j)`, if it lies on the grid.
+    fn flat(&self, i: i32, j: i32) -> Option<usize> {
+        (i >= 0 && j >= 0 && (i as usize) < self.nx && (j as usize) < self.ny)
+            .then(|| j as usize * self.nx + i as usize)
+    }
+
+    /// The centre of cell `(i, j)`, m.
+    fn centre(&self, i: i32, j: i32) -> Vector {
+        self.origin + Vector::new((i as Real + 0.5) * self.cell, (j as Real + 0.5) * self.cell)
+    }
+}
+
+/// ⌊x⌋ without std (an `as` cast truncates towards zero).
+fn libm_floor(x: Real) -> Real {
+    let t = x as i64 as Real;
+    if t > x { t - 1.0 } else { t }
+}

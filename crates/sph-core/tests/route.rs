@@ -1,0 +1,180 @@
+//! Routing round the inferred walls (`SphParams::route`, docs/extensions.md §9): the distance
+//! field over the gap points, the cells robots have visited, the nearest point per sector, and
+//! the cohesion a routed robot gives up.
+
+use sph_core::detector::DetectorParams;
+use sph_core::prelude::*;
+use sph_core::sph::{ForceTerms, RouteParams};
+
+/// The defaults with clearing off, so that points added by hand are gap points the grid draws.
+fn params(route: Option<RouteParams>) -> SphParams {
+    let d = SphParams::default();
+    SphParams { route, detector: DetectorParams { clearing: None, ..d.detector }, ..d }
+}
+
+/// A wall of points at x = `x`, y from `y0` to `y1` every 0.02 m.
+fn wall(x: Real, y0: Real, y1: Real) -> Vec<Vector> {
+    let n = ((y1 - y0) / 0.02).round() as i32;
+    (0..=n).map(|k| Vector::new(x, y0 + k as Real * 0.02)).collect()
+}
+
+/// Step the robots (body centres, heading 0) `steps` times towards `goal` with `points`
+/// recorded; the force terms of the last step.
+fn run(
+    params: SphParams,
+    robots: &[Vector],
+    goal: Vector,
+    points: &[Vector],
+    steps: usize,
+) -> Vec<ForceTerms> {
+    let mut c = SphController::new(params, robots.len()).unwrap();
+    for &p in points {
+        c.add_collision_point(p).unwrap();
+    }
+    let obs: Vec<_> = robots.iter().map(|&b| RobotObservation::new(b, 0.0)).collect();
+    let mut out = vec![Command::default(); robots.len()];
+    for _ in 0..steps {
+        c.step(&Observation::new(&obs, Targets::Single(goal)), &mut out).unwrap();
+    }
+    c.force_terms().to_vec()
+}
+
+/// The direction of eq. 7's position part (the damping of a robot that starts still is zero on
+/// the first step).
+fn pull(t: &ForceTerms) -> Vector {
+    t.position / t.position.norm()
+}
+
+#[test]
+fn a_wall_across_the_way_turns_the_pull_round_its_end() {
+    let (robot, goal) = (Vector::new(0.0, 0.0), Vector::new(0.6, 0.0));
+    // A wall from y = −0.4 to 0.1 m: the short way round is over its upper end.
+    let pts = wall(0.2, -0.4, 0.1);
+    let routed = run(params(Some(RouteParams::default())), &[robot], goal, &pts, 1)[0];
+    let straight = run(params(None), &[robot], goal, &pts, 1)[0];
+    assert!(pull(&straight).y.abs() < 1e-6, "without routing the pull is straight: {:?}", straight.position);
+    let u = pull(&routed);
+    assert!(u.y > 0.3, "the pull leans towards the wall's upper end: {u:?}");
+    // Its magnitude is eq. 7's at the travel distance, longer than the straight one.
+    let k_p = SphParams::default().k_p;
+    assert!(routed.position.norm() > k_p * 0.6 * 1.05, "{:?}", routed.position);
+}
+
+#[test]
+fn points_off_the_way_leave_the_pull_straight_to_the_bit() {
+    let (robot, goal) = (Vector::new(0.0, 0.0), Vector::new(0.6, 0.0));
+    // A wall beside the straight way: the straight run of cells is clear.
+    let pts = wall(0.3, 0.15, 0.4);
+    // The sum of eq. 13 in both, so that only the field could differ.
+    let routed =
+        run(params(Some(RouteParams { sectors: 0, ..RouteParams::default() })), &[robot], goal, &pts, 3)[0];
+    let off = run(params(None), &[robot], goal, &pts, 3)[0];
+    assert_eq!(routed, off);
+}
+
+#[test]
+fn a_passage_a_robot_has_crossed_is_open() {
+    let goal = Vector::new(0.6, 0.0);
+    // A closed wall across the field; robot 1 crosses it at y = 0 (a passage the points had
+    // closed: false points, or a gap the inflation covers), robot 0 waits behind it.
+    let pts = wall(0.2, -0.5, 0.5);
+    let p = params(Some(RouteParams::default()));
+    let mut c = SphController::new(p, 2).unwrap();
+    for &q in &pts {
+        c.add_collision_point(q).unwrap();
+    }
+    let mut out = vec![Command::default(); 2];
+    let mut step = |c: &mut SphController, x1: Real| {
+        let robots = [
+            RobotObservation::new(Vector::new(-0.2, 0.3), 0.0),
+            RobotObservation::new(Vector::new(x1, 0.0), 0.0),
+        ];
+        c.step(&Observation::new(&robots, Targets::Single(goal)), &mut out).unwrap();
+        c.force_terms()[0]
+    };
+    let before = step(&mut c, 0.0);
+    // Robot 0's straight way crosses the wall: it is routed, round an end.
+    let routed_y = pull(&before).y;
+    assert!(routed_y.abs() > 0.3, "routed round an end: {:?}", before.position);
+    // Robot 1 crosses the wall in 1 cm steps; then the field leads robot 0 through the passage.
+    for k in 0..=40 {
+        step(&mut c, 0.0 + k as Real * 0.01);
+    }
+    let mut after = before;
+    for _ in 0..RouteParams::default().refresh + 1 {
+        after = step(&mut c, 0.4);
+    }
+    let u = pull(&after);
+    assert!(u.x > 0.5 && u.y < 0.0, "through the passage at y = 0, below robot 0: {u:?}");
+}
+
+#[test]
+fn many_points_in_one_direction_repel_as_the_nearest_one() {
+    let (robot, goal) = (Vector::new(0.0, 0.0), Vector::new(0.6, 0.3));
+    let one = [Vector::new(0.1, 0.0)];
+    // Twenty points behind the first one, all within its 22.5° sector.
+    let many: Vec<_> = (0..20).map(|k| Vector::new(0.1 + k as Real * 0.005, 0.0)).collect();
+    let f =
+        |pts: &[Vector], route: Option<RouteParams>| run(params(route), &[robot], goal, pts, 1)[0].obstacle;
+    let r = Some(RouteParams::default());
+    assert!((f(&one, r) - f(&many, r)).norm() < 1e-6, "{:?} against {:?}", f(&one, r), f(&many, r));
+    // The sum of eq. 13 grows with the count.
+    assert!(f(&many, None).norm() > 5.0 * f(&one, None).norm());
+    // With `sectors = 0` the field keeps the sum.
+    let sum = Some(RouteParams { sectors: 0, ..RouteParams::default() });
+    assert_eq!(f(&many, sum), f(&many, None));
+}
+
+#[test]
+fn a_robot_on_a_long_detour_gives_up_its_cohesion() {
+    // Robot 0 behind a long wall, robot 1 on the goal side: alone in the kernel, both have
+    // negative pressure without routing.
+    let goal = Vector::new(0.6, 0.0);
+    let robots = [Vector::new(0.0, 0.0), Vector::new(0.35, 0.1)];
+    let pts = wall(0.2, -0.5, 0.5);
+    let r = RouteParams::default();
+    let on = run(params(Some(r)), &robots, goal, &pts, 1);
+    let kept = run(params(Some(RouteParams { no_cohesion_when_routed: false, ..r })), &robots, goal, &pts, 1);
+    assert!(kept[0].pressure < 0.0, "{}", kept[0].pressure);
+    assert_eq!(on[0].pressure, 0.0);
+    // Robot 1 sees the goal: its pressure is untouched.
+    assert_eq!(on[1].pressure, kept[1].pressure);
+}
+
+#[test]
+fn per_robot_targets_ignore_the_field() {
+    let robots = [Vector::new(0.0, 0.0), Vector::new(0.1, 0.05)];
+    let targets = [Vector::new(0.6, 0.0), Vector::new(0.6, 0.1)];
+    let pts = wall(0.2, -0.4, 0.1);
+    let go = |route: Option<RouteParams>| {
+        let mut c = SphController::new(params(route), 2).unwrap();
+        for &p in &pts {
+            c.add_collision_point(p).unwrap();
+        }
+        let obs: Vec<_> = robots.iter().map(|&b| RobotObservation::new(b, 0.0)).collect();
+        let mut out = vec![Command::default(); 2];
+        for _ in 0..5 {
+            c.step(&Observation::new(&obs, Targets::PerRobot(&targets)), &mut out).unwrap();
+        }
+        (c.force_terms().to_vec(), out)
+    };
+    let (a, oa) = go(Some(RouteParams::default()));
+    let (b, ob) = go(None);
+    assert_eq!(a, b);
+    assert_eq!(oa, ob);
+}
+
+#[test]
+fn route_parameters_are_validated_by_name() {
+    for (r, key) in [
+        (RouteParams { cell: 0.0, ..RouteParams::default() }, "route.cell"),
+        (RouteParams { inflate: -1.0, ..RouteParams::default() }, "route.inflate"),
+        (RouteParams { unknown_cost: 0, ..RouteParams::default() }, "route.unknown_cost"),
+        (RouteParams { sectors: 33, ..RouteParams::default() }, "route.sectors"),
+        (RouteParams { cohesion_detour: 0.5, ..RouteParams::default() }, "route.cohesion_detour"),
+        (RouteParams { lookahead: 0, ..RouteParams::default() }, "route.lookahead"),
+    ] {
+        let e = SphController::new(SphParams { route: Some(r), ..SphParams::default() }, 1).unwrap_err();
+        assert!(e.to_string().contains(key), "{e} should name {key}");
+    }
+}
