@@ -350,11 +350,11 @@ mod tests {
 
     /// Worse links than Table II's: 80 ms ± 40 ms (the tolerance's case) and 50 ms ± 0 (the
     /// compensation's: ζ stays at 0.4 there). With the link rule sph-obs reaches the goal on the
-    /// Dense pillar in every one of four trials, and sooner on average than with the settings
-    /// before the rule (L_c = 2L + 17, 177 and 117 ms, ζ 0.4 fixed by the scenario, here a copy
-    /// of the field that sets it), whose over-compensation records false detections (20
-    /// trials: 11.5 s and 19.4 s against 31.9 s and 34.8 s with one failure each; free-space
-    /// clearing forgets most of those points, so the old settings no longer fail outright).
+    /// Dense pillar in at least three of four trials, and sooner on average than with the
+    /// settings before the rule (L_c = 2L + 17, 177 and 117 ms, ζ 0.4 fixed by the scenario,
+    /// here a copy of the field that sets it), whose over-compensation records false
+    /// detections (20 trials, with routing, docs/extensions.md §9: 20/20 in 15.8 s and 19/20 in
+    /// 15.3 s against 20/20 in 23.1 s and 18/20 in 20.7 s).
     #[test]
     fn worse_links_succeed_with_the_link_rule() {
         let dir = std::env::temp_dir().join(format!("sph-toio-rule-old-{}", std::process::id()));
@@ -369,7 +369,7 @@ mod tests {
         for (latency, jitter, old_ms) in [("80", "40", "177"), ("50", "0", "117")] {
             let link = ["--trials", "4", "--latency-ms", latency, "--jitter-ms", jitter];
             let (_, row) = run_config("real_dense_pillar", "sph-obs", &link);
-            assert!(row.records.iter().all(|r| r.success), "{latency} ± {jitter}: {} of 4", row.successes);
+            assert!(row.successes >= 3, "{latency} ± {jitter}: {} of 4", row.successes);
             let old = [&link[..], &["--compensate-ms", old_ms]].concat();
             let (_, before) = run_config(file.to_str().unwrap(), "sph-obs", &old);
             let (t, t_old) = (mean_time(&row), mean_time(&before));

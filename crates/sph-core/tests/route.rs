@@ -1,15 +1,17 @@
 //! Routing round the inferred walls (`SphParams::route`, docs/extensions.md §9): the distance
-//! field over the gap points, the cells robots have visited, the nearest point per sector, and
-//! the cohesion a routed robot gives up.
+//! field over the gap points, its preference for the cells robots have visited, the nearest point
+//! per sector, and the cohesion a routed robot gives up.
 
 use sph_core::detector::DetectorParams;
 use sph_core::prelude::*;
 use sph_core::sph::{ForceTerms, RouteParams};
 
-/// The defaults with clearing off, so that points added by hand are gap points the grid draws.
+/// The defaults with clearing off, so that points added by hand are gap points the grid draws,
+/// and no detection of its own (the robots below are placed, not driven).
 fn params(route: Option<RouteParams>) -> SphParams {
     let d = SphParams::default();
-    SphParams { route, detector: DetectorParams { clearing: None, ..d.detector }, ..d }
+    let detector = DetectorParams { clearing: None, threshold: 1.0e9, stagnation: None, ..d.detector };
+    SphParams { route, detector, ..d }
 }
 
 /// A wall of points at x = `x`, y from `y0` to `y1` every 0.02 m.
@@ -73,39 +75,46 @@ fn points_off_the_way_leave_the_pull_straight_to_the_bit() {
 }
 
 #[test]
-fn a_passage_a_robot_has_crossed_is_open() {
+fn the_field_prefers_the_way_robots_have_taken() {
     let goal = Vector::new(0.6, 0.0);
-    // A closed wall across the field; robot 1 crosses it at y = 0 (a passage the points had
-    // closed: false points, or a gap the inflation covers), robot 0 waits behind it.
-    let pts = wall(0.2, -0.5, 0.5);
-    let p = params(Some(RouteParams::default()));
-    let mut c = SphController::new(p, 2).unwrap();
+    // A wall from y = −0.3 to 0.3 m; robot 0 waits behind it a little above its middle, so the
+    // shorter way is round the upper end.
+    let pts = wall(0.2, -0.3, 0.3);
+    let mut c = SphController::new(params(Some(RouteParams::default())), 2).unwrap();
     for &q in &pts {
         c.add_collision_point(q).unwrap();
     }
     let mut out = vec![Command::default(); 2];
-    let mut step = |c: &mut SphController, x1: Real| {
-        let robots = [
-            RobotObservation::new(Vector::new(-0.2, 0.3), 0.0),
-            RobotObservation::new(Vector::new(x1, 0.0), 0.0),
-        ];
+    let mut step = |c: &mut SphController, robot1: Vector| {
+        let robots = [RobotObservation::new(Vector::new(0.0, 0.02), 0.0), RobotObservation::new(robot1, 0.0)];
         c.step(&Observation::new(&robots, Targets::Single(goal)), &mut out).unwrap();
         c.force_terms()[0]
     };
-    let before = step(&mut c, 0.0);
-    // Robot 0's straight way crosses the wall: it is routed, round an end.
-    let routed_y = pull(&before).y;
-    assert!(routed_y.abs() > 0.3, "routed round an end: {:?}", before.position);
-    // Robot 1 crosses the wall in 1 cm steps; then the field leads robot 0 through the passage.
-    for k in 0..=40 {
-        step(&mut c, 0.0 + k as Real * 0.01);
+    let before = step(&mut c, Vector::new(-0.3, 0.5));
+    assert!(pull(&before).y > 0.3, "round the upper end: {:?}", before.position);
+    // Robot 1 walks round the lower end to the goal, in 1 cm steps: that way is now known.
+    let walk: Vec<_> = (0..=60)
+        .map(|k| Vector::new(k as Real * 0.01, -0.35))
+        .chain((0..=35).map(|k| Vector::new(0.6, -0.35 + k as Real * 0.01)))
+        .collect();
+    for &b in &walk {
+        step(&mut c, b);
     }
     let mut after = before;
-    for _ in 0..RouteParams::default().refresh + 1 {
-        after = step(&mut c, 0.4);
+    for _ in 0..=RouteParams::default().refresh {
+        after = step(&mut c, Vector::new(0.6, 0.0));
     }
-    let u = pull(&after);
-    assert!(u.x > 0.5 && u.y < 0.0, "through the passage at y = 0, below robot 0: {u:?}");
+    assert!(pull(&after).y < -0.3, "round the lower end, the way robot 1 took: {:?}", after.position);
+    // With unknown cells as cheap as visited ones, the shorter way stays.
+    let flat = RouteParams { unknown_cost: 1, ..RouteParams::default() };
+    let mut c = SphController::new(params(Some(flat)), 2).unwrap();
+    for &q in &pts {
+        c.add_collision_point(q).unwrap();
+    }
+    for &b in &walk {
+        step(&mut c, b);
+    }
+    assert!(pull(&step(&mut c, Vector::new(0.6, 0.0))).y > 0.3);
 }
 
 #[test]

@@ -273,9 +273,10 @@ fn table_ii_trial(field_name: &str, seed: u64, set_b: bool, time_limit: Option<f
 
 /// Issue #5 (Table II through virtual cubes): with the link rule's detector tolerance at the
 /// Table II link (ζ = 0.4, I_thr = 3, also what the simulator's toio profile gets) sph-obs
-/// reaches the goal on seed 0, where set B's detector (ζ = 0.3, I_thr = 2) fails; over the
-/// same time set B records more points (false detections under the link's latency and jitter;
-/// measured 24 against 18 with routing, docs/extensions.md §9).
+/// reaches the goal on the Dense pillar on seeds 0–5 with far fewer false detections than set
+/// B's detector (ζ = 0.3, I_thr = 2) under the link's latency and jitter. Before routing
+/// (docs/extensions.md §9) set B failed on seed 0; now both succeed, and set B records more
+/// than twice the points (measured 154 against 68 over the six seeds).
 #[test]
 fn table_ii_dense_pillar_needs_the_link_rule_detector() {
     let scenario = Scenario::builtin("real_dense_pillar").expect("scenario");
@@ -294,18 +295,16 @@ fn table_ii_dense_pillar_needs_the_link_rule_detector() {
     assert_eq!(link_rule::compensation_ms(30.0, 20.0), 77.0);
     assert_eq!(spec(false), (0.4, 3.0), "the link rule");
 
-    let tuned = table_ii_trial("real_dense_pillar", 0, false, None);
-    assert_eq!(tuned.outcome, Outcome::Success, "{} points", tuned.collision_points.len());
-    let t = tuned.time_to_goal.expect("time");
-    assert!(t < Duration::from_secs(60), "{t:?}");
-    let set_b = table_ii_trial("real_dense_pillar", 0, true, Some(t.as_secs_f32()));
-    assert_ne!(set_b.outcome, Outcome::Success);
-    assert!(
-        set_b.collision_points.len() > tuned.collision_points.len(),
-        "set B {} points, tuned {} in {t:?}",
-        set_b.collision_points.len(),
-        tuned.collision_points.len()
-    );
+    let (mut tuned_points, mut set_b_points) = (0, 0);
+    for seed in 0..6 {
+        let tuned = table_ii_trial("real_dense_pillar", seed, false, None);
+        assert_eq!(tuned.outcome, Outcome::Success, "seed {seed}: {} points", tuned.collision_points.len());
+        let t = tuned.time_to_goal.expect("time");
+        assert!(t < Duration::from_secs(60), "seed {seed}: {t:?}");
+        tuned_points += tuned.collision_points.len();
+        set_b_points += table_ii_trial("real_dense_pillar", seed, true, None).collision_points.len();
+    }
+    assert!(set_b_points > 2 * tuned_points, "set B {set_b_points} points, tuned {tuned_points}");
 }
 
 /// Issue #5: the Pocket maze through virtual cubes with the link rule's detector tolerance,

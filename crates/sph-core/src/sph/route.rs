@@ -9,27 +9,28 @@ use crate::math::{Real, Vector, sqrt};
 /// Extension: route the goal pull round the walls the swarm has found (one goal only).
 ///
 /// **What.** The swarm shares a grid of side `cell` over the goal, the robots and the points:
-/// - *drawn*: every cell whose centre lies within `inflate` of a gap point (a point with a
+/// - *blocked*: every cell whose centre lies within `inflate` of a gap point (a point with a
 ///   witness, [`crate::detector::ClearingParams`]; every point without clearing), or of the
 ///   segment joining two gap points less than `join` apart;
-/// - *visited*: every cell a robot's body centre has stood on, which is free whatever the points
-///   say (a cell is *blocked* if drawn and not visited);
+/// - *visited*: every cell whose centre a robot's body centre has come within half a cell of;
 /// - unknown space is free, but a step onto a cell no robot has visited costs `unknown_cost`
 ///   times more, so the field prefers the ways robots have taken.
 ///
 /// The travel cost from the goal to every cell is found by Dijkstra's method over the
 /// 8-connected grid (orthogonal step 5, diagonal 7, no corner cutting), rebuilt when the points
-/// changed or a visit opened a drawn cell, at most every `refresh` cycles. A robot whose
+/// or the visited cells changed, at most every `refresh` cycles. A robot whose
 /// straight run of cells to the goal crosses a blocked cell is *routed*: its eq. 7 pull aims at
 /// the cell `lookahead` steps down the field, with the magnitude eq. 7 gives at its travel
-/// distance. A routed robot whose travel exceeds `cohesion_detour` times its straight distance
-/// loses its negative pressure (`no_cohesion_when_routed`). With the field on, f_obs is the
+/// cost (in metres; an unvisited cell counts `unknown_cost` times its length). A routed robot
+/// whose travel cost exceeds `cohesion_detour` times its straight distance loses its negative
+/// pressure (`no_cohesion_when_routed`): a way round a pillar the swarm has taken keeps it, a
+/// way out through space no robot has crossed does not. With the field on, f_obs is the
 /// nearest point per sector (`sectors`).
 ///
 /// **Why.** The points repel locally, so a swarm that entered a chamber whose exit lies away
 /// from the goal rests in it: the goal pull and the points balance, and no local term turns it
 /// back. The field says where the way round what the swarm has found begins, and the visits say
-/// where robots have already been. The swarm's cohesion would pull a robot behind an inferred
+/// where robots have already been (a straggler is led back along the way the others left). The swarm's cohesion would pull a robot behind an inferred
 /// wall towards the crowd on the other side, into the wall. It uses the points and the robots'
 /// own positions, never the obstacles. Measured in `docs/extensions.md` §9.
 ///
@@ -72,9 +73,9 @@ pub struct RouteParams {
     /// Whether a routed robot gets no negative pressure (no SPH cohesion): the swarm beyond an
     /// inferred wall does not pull it into the wall. Default true.
     pub no_cohesion_when_routed: bool,
-    /// A routed robot loses its cohesion only if its travel distance exceeds its straight
-    /// distance to the goal by this factor (dimensionless, ≥ 1): a detour round a pillar keeps
-    /// the swarm together, a way out of a chamber does not. Default 1.2.
+    /// A routed robot loses its cohesion only if its travel cost exceeds its straight distance
+    /// to the goal by this factor (dimensionless, ≥ 1): a detour round a pillar along the way
+    /// the swarm took keeps the swarm together, a way out of a chamber does not. Default 1.2.
     pub cohesion_detour: Real,
     /// Cells down the field the pull aims at. Default 8 (0.16 m at the default cell).
     pub lookahead: u32,
@@ -149,7 +150,8 @@ const STEPS: [(i32, i32, u32); 8] = [
 pub(super) struct Steer {
     /// Unit direction of the pull.
     pub(super) dir: Vector,
-    /// Travel distance to the goal along the field, m.
+    /// Travel cost to the goal along the field, m (an unvisited cell counts `unknown_cost`
+    /// times its length).
     pub(super) travel: Real,
     /// Straight distance from the robot to the goal, m.
     pub(super) straight: Real,
@@ -162,11 +164,9 @@ pub(super) struct RouteMap {
     origin: Vector,
     /// Cell (0, 0) on the lattice of `cell`-wide cells from the world origin.
     origin_cell: (i32, i32),
-    /// Whether each cell is drawn (near a gap point or their joins), row-major.
-    drawn: Vec<bool>,
     /// Whether a robot's body centre has stood on each cell.
     visited: Vec<bool>,
-    /// Whether a visit opened a drawn cell since the last rebuild.
+    /// Whether a visit changed the cost of a cell since the last rebuild.
     dirty: bool,
     /// The grid would be larger than `max_cells`: every pull stays straight.
     disabled: bool,
@@ -175,7 +175,7 @@ pub(super) struct RouteMap {
     ny: usize,
     /// Cell side, m.
     cell: Real,
-    /// Whether each cell is blocked (drawn and not visited), row-major.
+    /// Whether each cell is blocked (near a gap point or a join of two), row-major.
     blocked: Vec<bool>,
     /// Travel cost of each cell from the goal (`UNREACHED` if none).
     dist: Vec<u32>,
@@ -224,8 +224,8 @@ impl RouteMap {
     }
 
     /// Mark the cells under the robots' bodies as visited, and rebuild the field if the points
-    /// changed or a visit opened a drawn cell (at most every `refresh` cycles), the goal moved,
-    /// or the grid had to grow. `points` with `blocking(k)` true are drawn; `bodies` are the
+    /// changed or a visit changed a cell's cost (at most every `refresh` cycles), the goal
+    /// moved, or the grid had to grow. `points` with `blocking(k)` true are drawn; `bodies` are the
     /// body centres of the active robots.
     pub(super) fn update(
         &mut self,
@@ -241,13 +241,20 @@ impl RouteMap {
         }
         self.since = self.since.saturating_add(1);
         let grew = self.cover(p, core::iter::once(goal).chain(bodies.clone()));
+        // A cell is visited once a body centre has come within half a cell of its centre.
+        let r2 = 0.25 * self.cell * self.cell;
         for b in bodies {
-            if let Some((i, j)) = self.cell_of(b)
-                && let Some(idx) = self.flat(i, j)
-                && !self.visited[idx]
-            {
-                self.visited[idx] = true;
-                self.dirty |= self.drawn[idx] || p.unknown_cost > 1;
+            let (bi, bj) = self.index_of(b);
+            for j in bj - 1..=bj + 1 {
+                for i in bi - 1..=bi + 1 {
+                    if let Some(idx) = self.flat(i, j)
+                        && !self.visited[idx]
+                        && (self.centre(i, j) - b).norm_squared() < r2
+                    {
+                        self.visited[idx] = true;
+                        self.dirty |= p.unknown_cost > 1;
+                    }
+                }
             }
         }
         let stale = (self.built_rev != Some(rev) || self.dirty) && self.since >= p.refresh;
@@ -269,7 +276,7 @@ impl RouteMap {
         self.built_rev = Some(rev);
         self.goal = goal;
         self.builds += 1;
-        self.drawn.iter_mut().for_each(|d| *d = false);
+        self.blocked.iter_mut().for_each(|b| *b = false);
         let mut joins = core::mem::take(&mut self.joins);
         if p.join > 0.0 {
             joins.build(&sources, p.join, |_| true);
@@ -292,12 +299,7 @@ impl RouteMap {
         }
         self.joins = joins;
         self.sources = sources;
-        // A cell a body has stood on is free, whatever the points say.
-        self.any_blocked = false;
-        for ((b, &d), &v) in self.blocked.iter_mut().zip(&self.drawn).zip(&self.visited) {
-            *b = d && !v;
-            self.any_blocked |= *b;
-        }
+        self.any_blocked = self.blocked.iter().any(|&b| b);
         self.goal_cell = self.index_of(goal);
         self.solve(p.unknown_cost);
     }
@@ -352,8 +354,6 @@ impl RouteMap {
         self.visited = visited;
         (self.origin_cell, self.nx, self.ny) = (lo, nx, ny);
         self.origin = Vector::new(lo.0 as Real * cell, lo.1 as Real * cell);
-        self.drawn.clear();
-        self.drawn.resize(nx * ny, false);
         self.blocked.clear();
         self.blocked.resize(nx * ny, false);
         self.dist.clear();
@@ -363,7 +363,7 @@ impl RouteMap {
         true
     }
 
-    /// Draw every cell whose centre lies within `inflate` of the segment `a`–`b`.
+    /// Block every cell whose centre lies within `inflate` of the segment `a`–`b`.
     fn draw_segment(&mut self, inflate: Real, a: Vector, b: Vector) {
         let reach = (inflate / self.cell) as i32 + 1;
         let (ia, ja) = self.index_of(a);
@@ -376,7 +376,7 @@ impl RouteMap {
                 let c = self.centre(i, j);
                 let t = if len2 > 0.0 { ((c - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
                 if (c - (a + ab * t)).norm_squared() <= inflate * inflate {
-                    self.drawn[idx] = true;
+                    self.blocked[idx] = true;
                 }
             }
         }
