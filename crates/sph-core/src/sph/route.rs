@@ -262,24 +262,42 @@ impl RouteMap {
         if !(stale || moved || grew) || self.disabled {
             return;
         }
-        // What is drawn: the blocking points, joined pairwise within `join`.
+        // A rebuild for visits alone keeps the blocked cells and the straight-run tests; the
+        // points, or a grown grid (which clears the cells), redraw them.
         let mut sources = core::mem::take(&mut self.sources);
-        sources.clear();
-        sources.extend(points.iter().enumerate().filter(|&(k, _)| blocking(k)).map(|(_, &c)| c));
-        self.cover(p, sources.iter().copied());
+        if self.built_rev != Some(rev) {
+            sources.clear();
+            sources.extend(points.iter().enumerate().filter(|&(k, _)| blocking(k)).map(|(_, &c)| c));
+            self.cover(p, sources.iter().copied());
+        }
         if self.disabled {
             self.sources = sources;
             return;
         }
+        let redraw = self.built_rev != Some(rev);
         self.since = 0;
         self.dirty = false;
         self.built_rev = Some(rev);
         self.goal = goal;
         self.builds += 1;
+        if redraw {
+            self.draw(p, &sources);
+        }
+        self.sources = sources;
+        if redraw || moved {
+            self.los.clear();
+            self.los.resize(self.nx * self.ny, LOS_UNKNOWN);
+        }
+        self.goal_cell = self.index_of(goal);
+        self.solve(p.unknown_cost);
+    }
+
+    /// Block the cells of `sources` (the blocking points), joined pairwise within `join`.
+    fn draw(&mut self, p: &RouteParams, sources: &[Vector]) {
         self.blocked.iter_mut().for_each(|b| *b = false);
         let mut joins = core::mem::take(&mut self.joins);
         if p.join > 0.0 {
-            joins.build(&sources, p.join, |_| true);
+            joins.build(sources, p.join, |_| true);
         }
         let order = joins.order();
         for (k, &c) in sources.iter().enumerate() {
@@ -298,10 +316,7 @@ impl RouteMap {
             }
         }
         self.joins = joins;
-        self.sources = sources;
         self.any_blocked = self.blocked.iter().any(|&b| b);
-        self.goal_cell = self.index_of(goal);
-        self.solve(p.unknown_cost);
     }
 
     /// Grow the grid (keeping its cells and visits) until every point of `pts` lies at least
@@ -387,8 +402,6 @@ impl RouteMap {
         let buckets = (DIAG * unknown) as usize + 1;
         self.dist.clear();
         self.dist.resize(self.nx * self.ny, UNREACHED);
-        self.los.clear();
-        self.los.resize(self.nx * self.ny, LOS_UNKNOWN);
         self.buckets.resize(buckets, Vec::new());
         self.buckets.iter_mut().for_each(Vec::clear);
         let Some(g) = self.flat(self.goal_cell.0, self.goal_cell.1) else { return };
