@@ -187,3 +187,30 @@ fn route_parameters_are_validated_by_name() {
         assert!(e.to_string().contains(key), "{e} should name {key}");
     }
 }
+
+#[test]
+fn the_field_is_rebuilt_only_when_the_points_or_the_visits_change() {
+    let (robot, goal) = (Vector::new(0.0, 0.0), Vector::new(0.6, 0.0));
+    let mut c = SphController::new(params(Some(RouteParams::default())), 1).unwrap();
+    for p in wall(0.2, -0.4, 0.1) {
+        c.add_collision_point(p).unwrap();
+    }
+    let obs = [RobotObservation::new(robot, 0.0)];
+    let mut out = [Command::default()];
+    let mut step =
+        |c: &mut SphController| c.step(&Observation::new(&obs, Targets::Single(goal)), &mut out).unwrap();
+    step(&mut c);
+    let first = c.route_builds();
+    assert!(first >= 1);
+    // A robot standing still on a field whose points do not change: no rebuild.
+    for _ in 0..50 {
+        step(&mut c);
+    }
+    assert_eq!(c.route_builds(), first);
+    // A new point: rebuilt once, no sooner than `refresh` cycles after the last rebuild.
+    c.add_collision_point(Vector::new(0.2, 0.3)).unwrap();
+    for _ in 0..50 {
+        step(&mut c);
+    }
+    assert_eq!(c.route_builds(), first + 1);
+}

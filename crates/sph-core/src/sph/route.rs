@@ -205,12 +205,6 @@ impl RouteMap {
     /// Forget the field.
     pub(super) fn clear(&mut self) {
         *self = RouteMap { buckets: core::mem::take(&mut self.buckets), ..RouteMap::default() };
-        self.built_rev = None;
-        self.since = 0;
-        self.any_blocked = false;
-        self.nx = 0;
-        self.ny = 0;
-        self.builds = 0;
     }
 
     /// Whether any cell is blocked (otherwise no robot is routed).
@@ -334,10 +328,8 @@ impl RouteMap {
                 && q.x + half < self.origin.x + self.nx as Real * cell
                 && q.y + half < self.origin.y + self.ny as Real * cell;
             outside |= !inside;
-            let (i0, j0) =
-                (libm_floor((q.x - p.margin) / cell) as i32, libm_floor((q.y - p.margin) / cell) as i32);
-            let (i1, j1) =
-                (libm_floor((q.x + p.margin) / cell) as i32, libm_floor((q.y + p.margin) / cell) as i32);
+            let (i0, j0) = (floor((q.x - p.margin) / cell) as i32, floor((q.y - p.margin) / cell) as i32);
+            let (i1, j1) = (floor((q.x + p.margin) / cell) as i32, floor((q.y + p.margin) / cell) as i32);
             lo = (lo.0.min(i0), lo.1.min(j0));
             hi = (hi.0.max(i1), hi.1.max(j1));
         }
@@ -554,10 +546,7 @@ impl RouteMap {
         if self.cell <= 0.0 {
             return (-1, -1);
         }
-        (
-            libm_floor((q.x - self.origin.x) / self.cell) as i32,
-            libm_floor((q.y - self.origin.y) / self.cell) as i32,
-        )
+        (floor((q.x - self.origin.x) / self.cell) as i32, floor((q.y - self.origin.y) / self.cell) as i32)
     }
 
     /// The flat index of cell `(i, j)`, if it lies on the grid.
@@ -572,8 +561,7 @@ impl RouteMap {
     }
 }
 
-/// ⌊x⌋ without std (an `as` cast truncates towards zero).
-fn libm_floor(x: Real) -> Real {
-    let t = x as i64 as Real;
-    if t > x { t - 1.0 } else { t }
+/// ⌊x⌋ (nalgebra's, which uses libm without std).
+fn floor(x: Real) -> Real {
+    nalgebra::ComplexField::floor(x)
 }
