@@ -50,6 +50,47 @@ impl Targets<'_> {
     }
 }
 
+/// The area the robots can be localised in, m: the extent of a toio mat, the simulator's field.
+///
+/// It is known to the system even though the obstacles inside it are not (a toio cube off its
+/// mat loses its position), so a controller may treat everything outside it as closed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Workspace {
+    /// Lower-left corner, m.
+    pub min: Vector,
+    /// Upper-right corner, m.
+    pub max: Vector,
+}
+
+impl Workspace {
+    /// The rectangle from `min` to `max`, m.
+    pub const fn new(min: Vector, max: Vector) -> Self {
+        Workspace { min, max }
+    }
+
+    /// Check that both corners are finite and `min` lies below and left of `max`.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        for (field, v) in [
+            ("workspace.min.x", self.min.x),
+            ("workspace.min.y", self.min.y),
+            ("workspace.max.x", self.max.x),
+            ("workspace.max.y", self.max.y),
+        ] {
+            if !v.is_finite() {
+                return Err(CoreError::invalid(field, v, "a finite coordinate, m"));
+            }
+        }
+        if self.max.x <= self.min.x {
+            return Err(CoreError::invalid("workspace.max.x", self.max.x, "greater than workspace.min.x"));
+        }
+        if self.max.y <= self.min.y {
+            return Err(CoreError::invalid("workspace.max.y", self.max.y, "greater than workspace.min.y"));
+        }
+        Ok(())
+    }
+}
+
 /// A contact with an obstacle, as a contact sensor would report it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -74,12 +115,21 @@ pub struct Observation<'a> {
     /// link lost) is given a zero command and is left out of every interaction until it is
     /// marked `true` again.
     pub active: Option<&'a [bool]>,
+    /// Optional workspace: where the robots can be localised ([`Workspace`]). The SPH
+    /// controller's routing field ([`crate::sph::RouteParams`]) treats everything outside it as
+    /// closed; `None`: unknown space is open in every direction.
+    pub workspace: Option<Workspace>,
+    /// The poses as measured, when `robots` holds predictions of them (the latency compensator,
+    /// [`crate::latency::LatencyCompensated`], sets it); `None`: `robots` is what was measured.
+    /// A prediction runs ahead of the robot and, at a wall, into the wall; a controller that
+    /// records where robots have been reads [`Observation::measured_poses`].
+    pub measured: Option<&'a [RobotObservation]>,
 }
 
 impl<'a> Observation<'a> {
     /// An observation with poses and targets only.
     pub fn new(robots: &'a [RobotObservation], targets: Targets<'a>) -> Self {
-        Observation { robots, targets, contacts: None, active: None }
+        Observation { robots, targets, contacts: None, active: None, workspace: None, measured: None }
     }
 
     /// Add contact-sensor readings.
@@ -92,6 +142,18 @@ impl<'a> Observation<'a> {
     pub fn with_active(mut self, active: &'a [bool]) -> Self {
         self.active = Some(active);
         self
+    }
+
+    /// Add the workspace the robots are localised in.
+    pub fn with_workspace(mut self, workspace: Workspace) -> Self {
+        self.workspace = Some(workspace);
+        self
+    }
+
+    /// The poses as measured: [`Observation::measured`] if set, else [`Observation::robots`].
+    #[inline]
+    pub fn measured_poses(&self) -> &'a [RobotObservation] {
+        self.measured.unwrap_or(self.robots)
     }
 
     /// Whether robot `i` takes part this cycle.
@@ -111,6 +173,15 @@ impl<'a> Observation<'a> {
         }
         if let Some(a) = self.active {
             len("active", a.len(), n)?;
+        }
+        if let Some(m) = self.measured {
+            len("measured", m.len(), n)?;
+            for (i, r) in m.iter().enumerate() {
+                finite_vec("measured position", i, &r.position)?;
+            }
+        }
+        if let Some(w) = &self.workspace {
+            w.validate()?;
         }
         // A branch-free scan first (it vectorises); the first bad value is looked for only
         // when there is one.

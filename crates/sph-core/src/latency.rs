@@ -387,7 +387,7 @@ impl<C: Controller> Controller for LatencyCompensated<C> {
         obs.validate(n)?;
         check_out(out, n)?;
         let predicted = self.predictor.predict(obs.robots, obs.active)?;
-        let o = Observation { robots: predicted, ..*obs };
+        let o = Observation { robots: predicted, measured: Some(obs.measured_poses()), ..*obs };
         self.inner.step(&o, out)?;
         self.predictor.record(out)
     }

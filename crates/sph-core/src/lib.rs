@@ -93,7 +93,9 @@ pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 /// with its parameters. Each item here is a re-export of its canonical path (its module).
 pub mod prelude {
     pub use crate::bound::{BoundController, BoundParams};
-    pub use crate::controller::{Command, Contact, Controller, Observation, RobotObservation, Targets};
+    pub use crate::controller::{
+        Command, Contact, Controller, Observation, RobotObservation, Targets, Workspace,
+    };
     pub use crate::error::CoreError;
     pub use crate::kinematics::{DiffDrive, WheelSpeeds};
     pub use crate::latency::{LatencyCompensated, LatencyParams};
