@@ -214,3 +214,156 @@ fn the_field_is_rebuilt_only_when_the_points_or_the_visits_change() {
     }
     assert_eq!(c.route_builds(), first + 1);
 }
+
+/// Step `c` once with `robots` (heading 0) towards `goal`, with an optional workspace and
+/// measured poses; robot 0's force terms.
+fn step_with(
+    c: &mut SphController,
+    robots: &[Vector],
+    measured: Option<&[Vector]>,
+    goal: Vector,
+    workspace: Option<Workspace>,
+) -> ForceTerms {
+    let obs: Vec<_> = robots.iter().map(|&b| RobotObservation::new(b, 0.0)).collect();
+    let meas: Option<Vec<_>> = measured.map(|m| m.iter().map(|&b| RobotObservation::new(b, 0.0)).collect());
+    let mut o = Observation::new(&obs, Targets::Single(goal));
+    if let Some(w) = workspace {
+        o = o.with_workspace(w);
+    }
+    o.measured = meas.as_deref();
+    let mut out = vec![Command::default(); robots.len()];
+    c.step(&o, &mut out).unwrap();
+    c.force_terms()[0]
+}
+
+fn controller(route: RouteParams, n: usize, points: &[Vector]) -> SphController {
+    let mut c = SphController::new(params(Some(route)), n).unwrap();
+    for &q in points {
+        c.add_collision_point(q).unwrap();
+    }
+    c
+}
+
+#[test]
+fn the_workspace_closes_the_way_round_beyond_its_edge() {
+    let (robot, goal) = (Vector::new(0.0, 0.0), Vector::new(0.6, 0.0));
+    // A wall from y = −0.1 to 0.5 m: the short way is round its lower end, which the workspace
+    // (y ≥ −0.05 m) leaves outside; the way round the upper end is inside.
+    let pts = wall(0.2, -0.1, 0.5);
+    let ws = Workspace::new(Vector::new(-0.5, -0.05), Vector::new(1.0, 1.0));
+    let mut open = controller(RouteParams::default(), 1, &pts);
+    let mut closed = controller(RouteParams::default(), 1, &pts);
+    let free = step_with(&mut open, &[robot], None, goal, None);
+    let inside = step_with(&mut closed, &[robot], None, goal, Some(ws));
+    assert!(pull(&free).y < -0.3, "without a workspace, round the nearer lower end: {:?}", free.position);
+    assert!(pull(&inside).y > 0.3, "inside the workspace, round the upper end: {:?}", inside.position);
+}
+
+#[test]
+fn a_bad_workspace_is_an_error_naming_the_corner() {
+    let mut c = controller(RouteParams::default(), 1, &[]);
+    let obs = [RobotObservation::new(Vector::zeros(), 0.0)];
+    let mut out = [Command::default()];
+    let ws = Workspace::new(Vector::new(1.0, 0.0), Vector::new(0.5, 1.0));
+    let e =
+        c.step(&Observation::new(&obs, Targets::Single(Vector::new(0.3, 0.0))).with_workspace(ws), &mut out);
+    assert!(e.unwrap_err().to_string().contains("workspace.max.x"));
+}
+
+/// A wall of points across the way at x = 0.2 m, from y = −0.6 to 0.6 m; robot 0 at
+/// (0.01, 0.01) m (a cell centre), the goal straight ahead.
+fn across() -> (Vec<Vector>, Vector, Vector) {
+    (wall(0.2, -0.6, 0.6), Vector::new(0.01, 0.01), Vector::new(0.61, 0.01))
+}
+
+/// Robot 1 walks along y = 0.01 m from x = 0.01 to 0.61 m, through the wall of points, with
+/// `measured` poses that stop `before` the wall (or none: the poses are the measured ones);
+/// then robot 0's routed pull after a rebuild.
+fn walk_through(route: RouteParams, before: Option<Real>) -> Option<Vector> {
+    let (pts, robot, goal) = across();
+    let mut c = controller(route, 2, &pts);
+    for k in 0..=(30 + route.refresh) {
+        let b = Vector::new(0.01 + 0.02 * k.min(30) as Real, 0.01);
+        let meas = before.map(|x| [robot, Vector::new(b.x.min(x), b.y)]);
+        step_with(&mut c, &[robot, b], meas.as_ref().map(|m| &m[..]), goal, None);
+    }
+    c.route_pull(0)
+}
+
+#[test]
+fn a_walked_way_is_open_whatever_the_points_say() {
+    let open = walk_through(RouteParams::default(), None);
+    assert!(open.is_none_or(|u| u.y.abs() < 1e-6), "the walked row is open, the pull straight: {open:?}");
+    let closed = walk_through(RouteParams { visits_open: false, ..RouteParams::default() }, None);
+    assert!(closed.is_some_and(|u| u.y.abs() > 0.3), "without `visits_open` the wall holds: {closed:?}");
+}
+
+#[test]
+fn visits_come_from_the_measured_poses_not_the_prediction() {
+    // The measured robot stops 0.05 m before the wall of points while the poses the controller
+    // steers by (a prediction) walk through it: the wall holds.
+    let stopped = walk_through(RouteParams::default(), Some(0.15));
+    assert!(stopped.is_some_and(|u| u.y.abs() > 0.3), "only the measured poses visit: {stopped:?}");
+    // Measured poses that walk through it open it.
+    let through = walk_through(RouteParams::default(), Some(1.0));
+    assert!(through.is_none_or(|u| u.y.abs() < 1e-6), "{through:?}");
+}
+
+#[test]
+fn a_routed_robot_on_a_walked_way_gets_no_repulsion_against_its_pull() {
+    // The wall of the first test, and robot 1 walks round its upper end: up x = 0.03 m to
+    // y = 0.21 m, then along y = 0.21 m to x = 0.61 m. Robot 0 stays at (0.01, 0.01) m (its
+    // effective centre in the cell of x = 0.03 m) with a point on the walked way above it.
+    let goal = Vector::new(0.61, 0.01);
+    let robot = Vector::new(0.01, 0.01);
+    let mut pts = wall(0.2, -0.4, 0.1);
+    pts.push(Vector::new(0.025, 0.06));
+    let walk: Vec<_> = (0..=10)
+        .map(|k| Vector::new(0.03, 0.01 + 0.02 * k as Real))
+        .chain((1..=29).map(|k| Vector::new(0.03 + 0.02 * k as Real, 0.21)))
+        .collect();
+    let terms = |route: RouteParams| {
+        let mut c = controller(route, 2, &pts);
+        let mut t = ForceTerms::default();
+        for &b in walk.iter().chain(core::iter::repeat_n(walk.last().unwrap(), 6)) {
+            t = step_with(&mut c, &[robot, b], None, goal, None);
+        }
+        (t, c.route_pull(0).expect("routed"))
+    };
+    let (yielded, uy) = terms(RouteParams::default());
+    let (kept, uk) = terms(RouteParams { yield_on_known_way: false, ..RouteParams::default() });
+    assert!(uy.y > 0.5 && uk.y > 0.5, "routed up the walked column: {uy:?} {uk:?}");
+    assert!(kept.obstacle.dot(&uk) < -1e-3, "the point above repels against the pull: {:?}", kept.obstacle);
+    assert!(
+        yielded.obstacle.dot(&uy) > -1e-6,
+        "on a walked way nothing repels against it: {:?}",
+        yielded.obstacle
+    );
+    // The part across the pull is kept.
+    let across = |t: &ForceTerms, u: Vector| t.obstacle - u * t.obstacle.dot(&u);
+    assert!((across(&yielded, uy) - across(&kept, uk)).norm() < 1e-3 * kept.obstacle.norm().max(1.0));
+}
+
+#[test]
+fn the_pull_aims_at_a_cell_in_sight_not_through_the_wall_end() {
+    // Just below and left of the upper end of a wall, the way runs up and over the end.
+    let (robot, goal) = (Vector::new(0.15, 0.05), Vector::new(0.61, 0.01));
+    let pts = wall(0.2, -0.4, 0.1);
+    let dir = |route: RouteParams| {
+        let mut c = controller(route, 1, &pts);
+        step_with(&mut c, &[robot], None, goal, None);
+        c.route_pull(0).expect("routed")
+    };
+    let sight = dir(RouteParams::default());
+    let blind = dir(RouteParams { aim_in_sight: false, ..RouteParams::default() });
+    // The ray along the pull keeps clear of the wall's points (0.03 m inflation) for 0.08 m
+    // in sight; the last cell of the lookahead lies behind the wall's end.
+    let clearance = |u: Vector| {
+        (1..=8)
+            .map(|k| robot + u * (0.01 * k as Real))
+            .map(|q| pts.iter().map(|p| (q - p).norm()).fold(Real::INFINITY, Real::min))
+            .fold(Real::INFINITY, Real::min)
+    };
+    assert!(clearance(sight) >= 0.03, "in sight: {sight:?}, clearance {}", clearance(sight));
+    assert!(clearance(blind) < 0.03, "the last cell cuts the end: {blind:?}, clearance {}", clearance(blind));
+}

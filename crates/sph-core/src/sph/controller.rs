@@ -230,6 +230,13 @@ impl SphController {
         self.route.builds()
     }
 
+    /// The unit direction robot `i`'s eq. 7 pull took in the last step where the routing field
+    /// ([`super::RouteParams`]) routed it round the inferred walls; `None` where its pull went
+    /// straight to the goal (or `i` is out of range).
+    pub fn route_pull(&self, i: usize) -> Option<Vector> {
+        self.routes.get(i).copied().flatten().map(|s| s.dir)
+    }
+
     /// The force terms of every robot in the last step (original order).
     pub fn force_terms(&self) -> &[ForceTerms] {
         &self.terms

@@ -3,6 +3,7 @@
 
 use alloc::vec::Vec;
 
+use crate::controller::Workspace;
 use crate::error::{CoreError, check};
 use crate::math::{Real, Vector, sqrt};
 
@@ -82,6 +83,28 @@ pub struct RouteParams {
     /// Largest grid, cells; a larger one is not built and the pull stays straight. Default
     /// 4,000,000 (16 MB of grid).
     pub max_cells: u32,
+    /// Whether a cell a robot has visited is open whatever the points drawn round it say.
+    /// Default true.
+    ///
+    /// Why: no obstacle can be where a robot's body centre has been, so the points a crowd
+    /// leaves in a passage it walked through no longer close it. Visits are taken from the
+    /// measured poses ([`crate::controller::Observation::measured_poses`]): a latency
+    /// compensator's prediction runs into the wall ahead and would open the wall's cells.
+    pub visits_open: bool,
+    /// Whether a routed robot whose way to its aim runs over visited cells only loses the part
+    /// of f_obs that opposes its pull. Default true.
+    ///
+    /// Why: the robots have walked that way, so what repels against it is the points round a
+    /// passage, not an obstacle in it; a routed robot heading into cells no robot has entered
+    /// keeps the whole of f_obs, which guards it where the field may be wrong.
+    pub yield_on_known_way: bool,
+    /// Whether the pull aims at the farthest of the `lookahead` cells down the field that the
+    /// robot's cell sees in a straight run of open cells, rather than at the last of them.
+    /// Default true.
+    ///
+    /// Why: round the end of a wall the last cell lies behind the wall's end, and a pull
+    /// towards it drives the robot into the end it is meant to pass.
+    pub aim_in_sight: bool,
 }
 
 impl Default for RouteParams {
@@ -99,6 +122,9 @@ impl Default for RouteParams {
             refresh: 5,
             lookahead: 8,
             max_cells: 4_000_000,
+            visits_open: true,
+            yield_on_known_way: true,
+            aim_in_sight: true,
         }
     }
 }
@@ -155,6 +181,9 @@ pub(super) struct Steer {
     pub(super) travel: Real,
     /// Straight distance from the robot to the goal, m.
     pub(super) straight: Real,
+    /// Whether every cell after the robot's own up to the aim has been visited
+    /// (`yield_on_known_way`).
+    pub(super) known: bool,
 }
 
 /// The shared distance field of [`RouteParams`].
@@ -175,8 +204,10 @@ pub(super) struct RouteMap {
     ny: usize,
     /// Cell side, m.
     cell: Real,
-    /// Whether each cell is blocked (near a gap point or a join of two), row-major.
+    /// Whether each cell is closed (drawn, and not freed by a visit), row-major.
     blocked: Vec<bool>,
+    /// Whether each cell is near a gap point or a join of two, row-major.
+    drawn: Vec<bool>,
     /// Travel cost of each cell from the goal (`UNREACHED` if none).
     dist: Vec<u32>,
     /// Whether the straight run from each cell to the goal is clear (`LOS_*`), filled lazily.
@@ -199,6 +230,10 @@ pub(super) struct RouteMap {
     sources: Vec<Vector>,
     /// The drawn sources' cell grid (side `join`), to find the pairs to join.
     joins: crate::grid::CellGrid,
+    /// The workspace the field was built for (cells outside it are closed).
+    workspace: Option<Workspace>,
+    /// The cells whose centres lie in the workspace: `(i_lo, j_lo, i_hi, j_hi)`, inclusive.
+    open: (i32, i32, i32, i32),
 }
 
 impl RouteMap {
@@ -218,13 +253,15 @@ impl RouteMap {
     }
 
     /// Mark the cells under the robots' bodies as visited, and rebuild the field if the points
-    /// changed or a visit changed a cell's cost (at most every `refresh` cycles), the goal
-    /// moved, or the grid had to grow. `points` with `blocking(k)` true are drawn; `bodies` are the
-    /// body centres of the active robots.
+    /// changed or a visit changed a cell's cost (at most every `refresh` cycles), the goal or
+    /// the workspace moved, or the grid had to grow. `points` with `blocking(k)` true are drawn;
+    /// `bodies` are the body centres of the active robots; the field never leaves `workspace`.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn update(
         &mut self,
         p: &RouteParams,
         goal: Vector,
+        workspace: Option<Workspace>,
         rev: u64,
         points: &[Vector],
         blocking: impl Fn(usize) -> bool,
@@ -246,13 +283,13 @@ impl RouteMap {
                         && (self.centre(i, j) - b).norm_squared() < r2
                     {
                         self.visited[idx] = true;
-                        self.dirty |= p.unknown_cost > 1;
+                        self.dirty |= p.unknown_cost > 1 || p.visits_open;
                     }
                 }
             }
         }
         let stale = (self.built_rev != Some(rev) || self.dirty) && self.since >= p.refresh;
-        let moved = self.built_rev.is_some() && goal != self.goal;
+        let moved = self.built_rev.is_some() && (goal != self.goal || workspace != self.workspace);
         if !(stale || moved || grew) || self.disabled {
             return;
         }
@@ -277,18 +314,35 @@ impl RouteMap {
         if redraw {
             self.draw(p, &sources);
         }
+        let changed = self.close(p);
         self.sources = sources;
-        if redraw || moved {
+        if changed || moved || self.los.len() != self.nx * self.ny {
             self.los.clear();
             self.los.resize(self.nx * self.ny, LOS_UNKNOWN);
         }
+        self.workspace = workspace;
+        self.open = match workspace {
+            // A cell is open when its centre lies in the workspace.
+            Some(w) => {
+                let lo = |a: Real, o: Real| -floor(0.5 - (a - o) / self.cell) as i32;
+                let hi = |b: Real, o: Real| floor((b - o) / self.cell - 0.5) as i32;
+                (
+                    lo(w.min.x, self.origin.x),
+                    lo(w.min.y, self.origin.y),
+                    hi(w.max.x, self.origin.x),
+                    hi(w.max.y, self.origin.y),
+                )
+            }
+            None => (i32::MIN, i32::MIN, i32::MAX, i32::MAX),
+        };
         self.goal_cell = self.index_of(goal);
         self.solve(p.unknown_cost);
     }
 
     /// Block the cells of `sources` (the blocking points), joined pairwise within `join`.
     fn draw(&mut self, p: &RouteParams, sources: &[Vector]) {
-        self.blocked.iter_mut().for_each(|b| *b = false);
+        self.drawn.clear();
+        self.drawn.resize(self.nx * self.ny, false);
         let mut joins = core::mem::take(&mut self.joins);
         if p.join > 0.0 {
             joins.build(sources, p.join, |_| true);
@@ -310,7 +364,22 @@ impl RouteMap {
             }
         }
         self.joins = joins;
-        self.any_blocked = self.blocked.iter().any(|&b| b);
+    }
+
+    /// Close the drawn cells (but the visited ones, with `visits_open`); returns whether any
+    /// cell changed.
+    fn close(&mut self, p: &RouteParams) -> bool {
+        let mut changed = self.blocked.len() != self.drawn.len();
+        self.blocked.resize(self.drawn.len(), false);
+        let mut any = false;
+        for ((b, &d), &v) in self.blocked.iter_mut().zip(&self.drawn).zip(&self.visited) {
+            let c = d && !(p.visits_open && v);
+            changed |= *b != c;
+            *b = c;
+            any |= c;
+        }
+        self.any_blocked = any;
+        changed
     }
 
     /// Grow the grid (keeping its cells and visits) until every point of `pts` lies at least
@@ -363,6 +432,8 @@ impl RouteMap {
         self.origin = Vector::new(lo.0 as Real * cell, lo.1 as Real * cell);
         self.blocked.clear();
         self.blocked.resize(nx * ny, false);
+        self.drawn.clear();
+        self.drawn.resize(nx * ny, false);
         self.dist.clear();
         self.dist.resize(nx * ny, UNREACHED);
         self.any_blocked = false;
@@ -383,7 +454,7 @@ impl RouteMap {
                 let c = self.centre(i, j);
                 let t = if len2 > 0.0 { ((c - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
                 if (c - (a + ab * t)).norm_squared() <= inflate * inflate {
-                    self.blocked[idx] = true;
+                    self.drawn[idx] = true;
                 }
             }
         }
@@ -428,7 +499,8 @@ impl RouteMap {
     /// step, both cells it cuts past are free.
     fn passable(&self, i: i32, j: i32, di: i32, dj: i32) -> Option<usize> {
         let n = self.flat(i + di, j + dj)?;
-        if self.blocked[n] {
+        let (il, jl, ih, jh) = self.open;
+        if self.blocked[n] || !(il..=ih).contains(&(i + di)) || !(jl..=jh).contains(&(j + dj)) {
             return None;
         }
         if di != 0 && dj != 0 {
@@ -478,6 +550,10 @@ impl RouteMap {
             at = best?;
         }
         let d = self.dist[at];
+        // `known`: every cell walked so far beyond the robot's own was visited; `seen`: the
+        // farthest cell in sight, and whether the way to it was known.
+        let mut known = true;
+        let mut seen: Option<(usize, bool)> = None;
         for _ in 0..p.lookahead {
             let (ci, cj) = ((at % self.nx) as i32, (at / self.nx) as i32);
             let mut next = at;
@@ -492,6 +568,18 @@ impl RouteMap {
                 break;
             }
             at = next;
+            known &= self.visited[at];
+            if p.aim_in_sight {
+                let (ni, nj) = ((at % self.nx) as i32, (at / self.nx) as i32);
+                if self.clear_line(i, j, ni, nj) {
+                    seen = Some((at, known));
+                } else if seen.is_some() {
+                    break;
+                }
+            }
+        }
+        if let Some((s, k)) = seen {
+            (at, known) = (s, k);
         }
         let aim = self.centre((at % self.nx) as i32, (at / self.nx) as i32) - q;
         let len = sqrt(aim.norm_squared());
@@ -499,7 +587,7 @@ impl RouteMap {
             return None;
         }
         let straight = sqrt((self.goal - q).norm_squared());
-        Some(Steer { dir: aim / len, travel: d as Real / ORTH as Real * self.cell, straight })
+        Some(Steer { dir: aim / len, travel: d as Real / ORTH as Real * self.cell, straight, known })
     }
 
     /// Whether the straight run of cells from `(i0, j0)` to `(i1, j1)` crosses no blocked

@@ -379,6 +379,14 @@ impl SphController {
             } * obsw,
             circulation: Vector::zeros(),
         };
+        let terms = match (&p.route, self.routes.get(i).copied().flatten()) {
+            // A routed robot on a walked way: no f_obs against its pull (`yield_on_known_way`).
+            (Some(rp), Some(st)) if rp.yield_on_known_way && st.known => {
+                let c = terms.obstacle.dot(&st.dir);
+                if c < 0.0 { ForceTerms { obstacle: terms.obstacle - st.dir * c, ..terms } } else { terms }
+            }
+            _ => terms,
+        };
         let terms = match p.circulation {
             Some(c) => ForceTerms {
                 circulation: circulation(&c, self.circulation[i].0, terms.obstacle, target - q),
@@ -426,6 +434,7 @@ impl SphController {
     #[inline(always)]
     pub(super) fn refresh_route(&mut self, obs: &Observation<'_>) {
         self.sectors = 0;
+        self.routes.clear();
         let (Some(rp), Targets::Single(goal)) = (&self.params.route, &obs.targets) else { return };
         if !rp.enabled {
             return;
@@ -433,17 +442,21 @@ impl SphController {
         self.sectors = rp.sectors;
         let clearing = self.params.detector.clearing.is_some();
         let ws = self.memory.witnesses();
-        let robots = (0..self.n).filter(|&i| obs.is_active(i)).map(|i| obs.robots[i].position);
+        let pts = self.memory.points();
+        // Visits are where robots have been: the measured poses, not a prediction that runs
+        // into the wall ahead.
+        let measured = obs.measured_poses();
+        let robots = (0..self.n).filter(|&i| obs.is_active(i)).map(|i| measured[i].position);
         self.route.update(
             rp,
             *goal,
+            obs.workspace,
             self.memory.revision(),
-            self.memory.points(),
+            pts,
             |k| !clearing || ws[k].is_some(),
             robots,
         );
         let rp = *rp;
-        self.routes.clear();
         if !self.route.any_blocked() {
             return;
         }
