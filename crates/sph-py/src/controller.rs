@@ -7,7 +7,7 @@ use std::sync::{Mutex, MutexGuard};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sph_core::bound::BoundParams;
-use sph_core::controller::{Command, Contact, Controller, Observation, RobotObservation, Targets};
+use sph_core::controller::{Command, Contact, Controller, Observation, RobotObservation, Targets, Workspace};
 use sph_core::math::Vector;
 use sph_core::registry::{ControllerKind, ControllerParams, build_controller};
 use sph_core::rvo::RvoParams;
@@ -149,13 +149,16 @@ impl PyController {
     /// an (M, 5) array, one row per robot in contact, [robot index, point x, point y, normal x,
     /// normal y] (normal from the obstacle towards the robot, any length), or None for no
     /// contact. Other controllers reject it. active: optional (N,) bool mask; inactive robots get
-    /// a zero command and take no part.
+    /// a zero command and take no part. workspace: optional [x_min, y_min, x_max, y_max], m,
+    /// the area the robots are localised in (a mat); sph-obs's routing treats the rest as
+    /// closed.
     ///
     /// Returns (velocities, wheel_speeds): (N, 2) effective-centre velocities, m/s, and
     /// (N, 2) [left, right] wheel speeds, m/s. requested=True returns, instead of the
     /// velocities the wheels achieve, the velocities the controller asked for before the
     /// drive's saturation (the action of sph_swarm.envs, which converts them the same way).
-    #[pyo3(signature = (positions, headings, *, contacts = None, active = None, requested = false))]
+    #[pyo3(signature = (positions, headings, *, contacts = None, active = None, requested = false, workspace = None))]
+    #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -164,6 +167,7 @@ impl PyController {
         contacts: Option<&Bound<'py, PyAny>>,
         active: Option<&Bound<'py, PyAny>>,
         requested: bool,
+        workspace: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<StepResult<'py>> {
         let n = self.robots.len();
         conv::read_poses(positions, headings, n, &mut self.robots)?;
@@ -185,6 +189,15 @@ impl PyController {
             Some(a) if !a.is_none() => Some(conv::mask(a, "active", n)?),
             _ => None,
         };
+        let area = match workspace {
+            Some(w) if !w.is_none() => {
+                let c = conv::scalars(w, "workspace", Some(4))?;
+                let area = Workspace::new(Vector::new(c[0], c[1]), Vector::new(c[2], c[3]));
+                area.validate().map_err(|e| errors::input(format!("`workspace`: {e}")))?;
+                Some(area)
+            }
+            _ => None,
+        };
         let PyController { inner, goal, robots, out, contacts, .. } = self;
         let inner = inner.get_mut().unwrap_or_else(|e| e.into_inner());
         let result = py.detach(|| {
@@ -195,6 +208,9 @@ impl PyController {
                 }
                 if let Some(m) = &mask {
                     obs = obs.with_active(m);
+                }
+                if let Some(w) = area {
+                    obs = obs.with_workspace(w);
                 }
                 inner.step(&obs, out)
             })

@@ -228,3 +228,19 @@ def test_many_robots_big_swarm() -> None:
     pos = lattice(n) * 0.5
     v, w = sph_swarm.SphController(n, GOAL).step(pos, np.zeros(n))
     assert v.shape == (n, 2) and np.all(np.isfinite(v)) and np.all(np.isfinite(w))
+
+
+def test_workspace_is_checked_and_changes_nothing_in_free_space(pos8: np.ndarray) -> None:
+    """The workspace only closes the routing field's cells outside it: with no points the
+    commands are those without it, to the bit; a bad one is refused by name."""
+    a, b = sph_swarm.SphController(8, GOAL), sph_swarm.SphController(8, GOAL)
+    for _ in range(3):
+        va, _ = a.step(pos8, np.zeros(8))
+        vb, _ = b.step(pos8, np.zeros(8), workspace=[-1.0, -1.0, 2.0, 2.0])
+    np.testing.assert_array_equal(va, vb)
+    with pytest.raises(ValueError, match="workspace.max.x"):
+        b.step(pos8, np.zeros(8), workspace=[1.0, 0.0, 0.5, 1.0])
+    with pytest.raises(ValueError, match="workspace"):
+        b.step(pos8, np.zeros(8), workspace=[0.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match="workspace"):
+        b.step(pos8, np.zeros(8), workspace=[0.0, float("nan"), 1.0, 1.0])

@@ -238,6 +238,13 @@ impl MatFrame {
         self
     }
 
+    /// The extent of the metric frame, m: the mat spans `[0, w] × [0, h]` in it (every
+    /// position the mat can report lies inside).
+    pub fn extent_m(&self) -> (f32, f32) {
+        let (w, h) = self.mat.size_units();
+        (w as f32 * self.metres_per_unit, h as f32 * self.metres_per_unit)
+    }
+
     /// Mat coordinates (units; fractions allowed) → metres.
     pub fn to_metres(&self, x: f32, y: f32) -> (f32, f32) {
         let s = self.metres_per_unit;

@@ -186,3 +186,18 @@ fn duration_is_rounded_up_and_never_unlimited() {
     assert_eq!(d(2550), 255);
     assert_eq!(d(60_000), 255);
 }
+
+#[test]
+fn the_metric_extent_holds_every_position_the_mat_reports() {
+    for y_axis in [YAxis::Up, YAxis::Down] {
+        let f = MatFrame::new(Mat::TOIO_COLLECTION_RING, y_axis);
+        let (w, h) = f.extent_m();
+        // 411 units a side: the 0.560 m of the mat (each edge unit reaches half a unit beyond its centre).
+        assert!(close(w, 411.0 / UNITS_PER_METRE, 1e-5) && close(h, w, 1e-6), "{w} {h}");
+        let m = f.mat;
+        for (x, y) in [(m.x_min, m.y_min), (m.x_max, m.y_max), (m.x_min, m.y_max), (m.x_max, m.y_min)] {
+            let (mx, my) = f.to_metres(x as f32, y as f32);
+            assert!(mx > 0.0 && mx < w && my > 0.0 && my < h, "{y_axis:?} corner ({x}, {y}) -> ({mx}, {my})");
+        }
+    }
+}

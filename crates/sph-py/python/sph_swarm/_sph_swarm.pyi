@@ -75,6 +75,7 @@ class Controller:
         contacts: Optional[_ArrayLike] = None,
         active: Optional[Union[npt.NDArray[np.bool_], Sequence[bool]]] = None,
         requested: bool = False,
+        workspace: Optional[_ArrayLike] = None,
     ) -> tuple[_FloatArray, _FloatArray]:
         """One control cycle: (velocities (N, 2), wheel_speeds (N, 2) [left, right]), m/s."""
     def reset(self) -> None:

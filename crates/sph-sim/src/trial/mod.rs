@@ -25,7 +25,7 @@
 //! - a trial with a non-finite pose, a robot outside the walls (more than one cap radius past
 //!   them) or a controller error is *invalid*: reported, never a success.
 
-use sph_core::controller::{Command, Contact, Controller, Observation, RobotObservation, Targets};
+use sph_core::controller::{Command, Contact, Controller, Observation, RobotObservation, Targets, Workspace};
 use sph_core::latency::LatencyCompensated;
 use sph_core::math::{PI, sqrt};
 use sph_core::math::{Real, Vector};
@@ -197,6 +197,9 @@ pub struct Trial<C: Controller> {
     profile: RobotProfile,
     seed: u64,
     goal: GoalTest,
+    /// The field's extent, handed to the controller as the area the robots are localised in
+    /// (the mat), m.
+    workspace: Workspace,
     uses_contacts: bool,
     max_cycles: u64,
     period: Real,
@@ -288,6 +291,10 @@ impl<C: Controller> Trial<C> {
             period,
             period_s: (period as f64 * 1e6).round() / 1e6,
             obs: vec![RobotObservation::default(); n],
+            workspace: Workspace::new(
+                Vector::zeros(),
+                Vector::new(scenario.field.width as Real, scenario.field.height as Real),
+            ),
             cmds: vec![Command::default(); n],
             contacts: vec![None; n],
             touching_prev: vec![Vec::new(); n],
@@ -426,7 +433,7 @@ impl<C: Controller> Trial<C> {
             Some(f) => Targets::PerRobot(f.assigned()),
             None => Targets::Single(self.goal.goal),
         };
-        let mut o = Observation::new(&self.obs, targets);
+        let mut o = Observation::new(&self.obs, targets).with_workspace(self.workspace);
         if self.uses_contacts {
             o = o.with_contacts(&self.contacts);
         }

@@ -43,7 +43,7 @@ use alloc::vec::Vec;
 use core::sync::atomic::{AtomicBool, Ordering};
 use core::time::Duration;
 
-use sph_core::controller::{Command, Contact, Controller, Observation, RobotObservation, Targets};
+use sph_core::controller::{Command, Contact, Controller, Observation, RobotObservation, Targets, Workspace};
 use sph_core::math::{Real, Vector};
 use sph_core::metrics::{GoalTest, PathMetrics};
 
@@ -376,7 +376,10 @@ impl<'a, L: CubeLink, K: BridgeClock> Session<'a, L, K> {
             Some(plan) => Targets::PerRobot(plan.targets()),
             None => Targets::Single(self.goal.goal),
         };
-        let mut o = Observation::new(&self.obs, targets).with_active(&self.active);
+        // The mat is where the cubes can be localised: a controller may treat the rest as closed.
+        let (w, h) = self.config.frame.extent_m();
+        let mat = Workspace::new(Vector::zeros(), Vector::new(w as Real, h as Real));
+        let mut o = Observation::new(&self.obs, targets).with_active(&self.active).with_workspace(mat);
         if self.uses_contacts {
             o = o.with_contacts(&self.contacts);
         }
