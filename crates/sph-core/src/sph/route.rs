@@ -50,9 +50,9 @@ pub struct RouteParams {
     /// Radius round a gap point within which cells are blocked, m. Default 0.03 (points up to
     /// 6 cm apart along a wall close it).
     pub inflate: Real,
-    /// Two gap points closer than this are joined by a blocked segment, m. Default 0.07 (a
-    /// robot diameter and a half: a wall touched every few centimetres is closed, a gap a
-    /// robot fits through between two touched wall ends is not).
+    /// Two gap points closer than this are joined by a blocked segment, m. Default 0.09 (two
+    /// robot diameters: a wall the swarm touched about every robot width is closed; a gap its
+    /// crowd filled with points reopens where robots walk through it, `visits_open`).
     pub join: Real,
     /// Free margin of the grid round the goal, the robots and the points, m. Default 0.3.
     pub margin: Real,
@@ -114,7 +114,7 @@ impl Default for RouteParams {
             sectors: 16,
             cell: 0.02,
             inflate: 0.03,
-            join: 0.07,
+            join: 0.09,
             unknown_cost: 4,
             no_cohesion_when_routed: true,
             cohesion_detour: 1.2,
