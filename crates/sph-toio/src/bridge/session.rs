@@ -90,6 +90,9 @@ pub struct Session<'a, L: CubeLink, K: BridgeClock> {
     max_cycles: u64,
     uses_contacts: bool,
     goal: GoalTest,
+    /// The mat's extent in the controller's frame: where the cubes can be localised, so a
+    /// controller may treat the rest as closed.
+    mat: Workspace,
     cubes: Vec<Cube>,
     obs: Vec<RobotObservation>,
     active: Vec<bool>,
@@ -187,6 +190,10 @@ impl<'a, L: CubeLink, K: BridgeClock> Session<'a, L, K> {
             period_s: period.as_secs_f64() as Real,
             max_cycles: (config.time_limit.as_secs_f64() / period.as_secs_f64()).round() as u64,
             uses_contacts,
+            mat: {
+                let (w, h) = config.frame.extent_m();
+                Workspace::new(Vector::zeros(), Vector::new(w as Real, h as Real))
+            },
             goal: GoalTest {
                 goal: Vector::new(config.goal[0], config.goal[1]),
                 radius: config.goal_radius,
@@ -376,10 +383,7 @@ impl<'a, L: CubeLink, K: BridgeClock> Session<'a, L, K> {
             Some(plan) => Targets::PerRobot(plan.targets()),
             None => Targets::Single(self.goal.goal),
         };
-        // The mat is where the cubes can be localised: a controller may treat the rest as closed.
-        let (w, h) = self.config.frame.extent_m();
-        let mat = Workspace::new(Vector::zeros(), Vector::new(w as Real, h as Real));
-        let mut o = Observation::new(&self.obs, targets).with_active(&self.active).with_workspace(mat);
+        let mut o = Observation::new(&self.obs, targets).with_active(&self.active).with_workspace(self.mat);
         if self.uses_contacts {
             o = o.with_contacts(&self.contacts);
         }
