@@ -107,9 +107,11 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
             }
             // A first timing decides how many repeats fit in about 0.5 s (5..=50; at most 5.5 s
             // of simulated motion, so the swarm's density stays put).
+            // The peak covers the probe too: measured from before it, no memory the probe
+            // freed (and the allocator kept) hides the timed run's.
+            let before = peak_memory::reset();
             let probe = pool.install(|| bench_step_at(&spec, n, pitch, 2, 3))?;
             let repeats = ((0.5 / probe.max(1e-7)) as usize).clamp(5, 50);
-            let before = peak_memory::reset();
             let median = pool.install(|| bench_step_at(&spec, n, pitch, 5, repeats))?;
             let per_robot =
                 before.and_then(|b| peak_memory::peak().map(|p| p.saturating_sub(b) as f64 / n as f64));

@@ -220,7 +220,6 @@ impl CellGrid {
     }
 }
 
-#[cfg(feature = "parallel")]
 impl CellGrid {
     /// Number of cell rows (0 for an empty grid).
     pub(crate) fn rows(&self) -> usize {
@@ -236,6 +235,7 @@ impl CellGrid {
 
     /// The sorted slot of original point `i` (`u32::MAX` if it was left out): the inverse of
     /// [`CellGrid::order`], one point at a time.
+    #[cfg(feature = "parallel")]
     pub(crate) fn slot_of_point(&self, i: usize) -> u32 {
         match self.cell_of[i] {
             u32::MAX => u32::MAX,

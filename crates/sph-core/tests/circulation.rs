@@ -9,6 +9,7 @@ use sph_core::sph::{CirculationParams, ForceTerms};
 fn terms(params: SphParams, q: Vector, goal: Vector, points: &[Vector]) -> ForceTerms {
     let robots = [RobotObservation::new(q - Vector::new(params.drive.offset, 0.0), 0.0)];
     let mut c = SphController::new(params, 1).unwrap();
+    c.record_force_terms(true);
     for &p in points {
         c.add_collision_point(p).unwrap();
     }
@@ -16,7 +17,7 @@ fn terms(params: SphParams, q: Vector, goal: Vector, points: &[Vector]) -> Force
     for _ in 0..2 {
         c.step(&Observation::new(&robots, Targets::Single(goal)), &mut out).unwrap();
     }
-    c.force_terms()[0]
+    c.force_terms().expect("force terms are recorded")[0]
 }
 
 /// A vertical line of points at x = 0.05 m, y ∈ [−0.1, 0.1] m (a wall between the robot at

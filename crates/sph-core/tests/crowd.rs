@@ -29,9 +29,10 @@ fn terms(params: SphParams, q: &[Vector]) -> Vec<ForceTerms> {
     let robots: Vec<RobotObservation> =
         q.iter().map(|p| RobotObservation::new(p - Vector::new(params.drive.offset, 0.0), 0.0)).collect();
     let mut c = SphController::new(params, q.len()).unwrap();
+    c.record_force_terms(true);
     let mut out = vec![Command::default(); q.len()];
     c.step(&Observation::new(&robots, Targets::Single(Vector::zeros())), &mut out).unwrap();
-    c.force_terms().to_vec()
+    c.force_terms().expect("force terms are recorded").to_vec()
 }
 
 /// The largest outward (away from the cluster's centre) repulsion on a robot of the cluster.
@@ -76,6 +77,7 @@ fn weighted_repulsion_is_antisymmetric() {
 fn cycles_to_settle(params: SphParams, n: usize, seed: u64) -> Option<usize> {
     let mut robots = place(&mut SplitMix64::new(seed), n, [0.05, 0.12], [0.28, 0.78]);
     let mut c = SphController::new(params, n).unwrap();
+    c.record_force_terms(true);
     cycles_to_goal(&mut c, &mut robots, Vector::new(0.75, 0.45), 600)
 }
 

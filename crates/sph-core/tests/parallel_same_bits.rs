@@ -15,6 +15,7 @@ struct Record {
     points: Vec<u32>,
     detections: u64,
     cleared: u64,
+    routed: usize,
 }
 
 fn bits(v: &Vector) -> [u32; 2] {
@@ -25,6 +26,12 @@ fn bits(v: &Vector) -> [u32; 2] {
 /// `threads` threads; robots whose index is a multiple of 7 move at half their command (so the
 /// detector fires) and every 50th is left out.
 fn run(n: usize, steps: usize, threads: usize, params: SphParams) -> Vec<Record> {
+    run_to(n, steps, threads, params, false)
+}
+
+/// [`run`], with `one_goal` every robot heading for one goal beyond the swarm (so the routing
+/// field steers round the points) instead of a target of its own.
+fn run_to(n: usize, steps: usize, threads: usize, params: SphParams, one_goal: bool) -> Vec<Record> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
     pool.install(|| {
         let spacing = (sph_core::math::PI * (params.kappa * params.h).powi(2) / 20.0).sqrt();
@@ -44,14 +51,23 @@ fn run(n: usize, steps: usize, threads: usize, params: SphParams) -> Vec<Record>
         let mut capped = params;
         capped.memory.max_points = Some((n / 10).max(8));
         let mut c = SphController::new(capped, n).expect("valid parameters");
+        c.record_force_terms(true);
         for _ in 0..(n / 20).max(60) {
             let r = robots[(rng.next_u64() % n as u64) as usize].position;
             c.add_collision_point(r + Vector::new(0.05, 0.0)).expect("finite");
         }
+        if one_goal {
+            // A wall between the swarm's first rows and the goal.
+            for k in 0..200 {
+                c.add_collision_point(Vector::new(-1.0 + 0.02 * k as Real, -1.0)).expect("finite");
+            }
+        }
         let mut out = vec![Command::default(); n];
         let mut records = Vec::new();
         for _ in 0..steps {
-            let obs = Observation::new(&robots, Targets::PerRobot(&targets)).with_active(&active);
+            let goal = Targets::Single(Vector::new(0.5, -3.0));
+            let to = if one_goal { goal } else { Targets::PerRobot(&targets) };
+            let obs = Observation::new(&robots, to).with_active(&active);
             c.step(&obs, &mut out).expect("finite input");
             for (i, (r, o)) in robots.iter_mut().zip(&out).enumerate() {
                 let gain = if i % 7 == 0 { 0.5 } else { 1.0 };
@@ -68,6 +84,7 @@ fn run(n: usize, steps: usize, threads: usize, params: SphParams) -> Vec<Record>
                     .collect(),
                 terms: c
                     .force_terms()
+                    .expect("force terms are recorded")
                     .iter()
                     .flat_map(|t| {
                         [[t.density.to_bits(), t.pressure.to_bits()], bits(&t.sph), bits(&t.repulsion)]
@@ -79,6 +96,7 @@ fn run(n: usize, steps: usize, threads: usize, params: SphParams) -> Vec<Record>
                 points: c.collision_points().iter().flat_map(bits).collect(),
                 detections: c.detections(),
                 cleared: c.cleared_points(),
+                routed: (0..n).filter(|&i| c.route_pull(i).is_some()).count(),
             });
         }
         records
@@ -135,4 +153,23 @@ fn circulation_same_bits_at_one_two_and_three_threads() {
         "some robot must be circulating"
     );
     same_bits_with(10_000, 4, params);
+}
+
+#[test]
+fn routed_swarm_same_bits_at_one_two_and_three_threads() {
+    // One goal: the routing field steers robots round the points, and the routed ones lose
+    // their cohesion (a pressure clamp inside the pair passes).
+    // Without clearing, so that the field draws the hand-placed points (which have no witness).
+    let d = SphParams::default();
+    let params =
+        SphParams { detector: sph_core::detector::DetectorParams { clearing: None, ..d.detector }, ..d };
+    let (n, steps) = (10_000, 4);
+    let one = run_to(n, steps, 1, params, true);
+    assert!(one.last().is_some_and(|r| r.routed > 0), "some robot must be routed");
+    for threads in [2, 3] {
+        let many = run_to(n, steps, threads, params, true);
+        for (k, (a, b)) in one.iter().zip(&many).enumerate() {
+            assert!(a == b, "N = {n}, {threads} threads: step {k} differs from one thread");
+        }
+    }
 }

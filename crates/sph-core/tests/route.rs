@@ -30,6 +30,7 @@ fn run(
     steps: usize,
 ) -> Vec<ForceTerms> {
     let mut c = SphController::new(params, robots.len()).unwrap();
+    c.record_force_terms(true);
     for &p in points {
         c.add_collision_point(p).unwrap();
     }
@@ -38,7 +39,7 @@ fn run(
     for _ in 0..steps {
         c.step(&Observation::new(&obs, Targets::Single(goal)), &mut out).unwrap();
     }
-    c.force_terms().to_vec()
+    c.force_terms().expect("force terms are recorded").to_vec()
 }
 
 /// The direction of eq. 7's position part (the damping of a robot that starts still is zero on
@@ -81,6 +82,7 @@ fn the_field_prefers_the_way_robots_have_taken() {
     // shorter way is round the upper end.
     let pts = wall(0.2, -0.3, 0.3);
     let mut c = SphController::new(params(Some(RouteParams::default())), 2).unwrap();
+    c.record_force_terms(true);
     for &q in &pts {
         c.add_collision_point(q).unwrap();
     }
@@ -88,7 +90,7 @@ fn the_field_prefers_the_way_robots_have_taken() {
     let mut step = |c: &mut SphController, robot1: Vector| {
         let robots = [RobotObservation::new(Vector::new(0.0, 0.02), 0.0), RobotObservation::new(robot1, 0.0)];
         c.step(&Observation::new(&robots, Targets::Single(goal)), &mut out).unwrap();
-        c.force_terms()[0]
+        c.force_terms().expect("force terms are recorded")[0]
     };
     let before = step(&mut c, Vector::new(-0.3, 0.5));
     assert!(pull(&before).y > 0.3, "round the upper end: {:?}", before.position);
@@ -108,6 +110,7 @@ fn the_field_prefers_the_way_robots_have_taken() {
     // With unknown cells as cheap as visited ones, the shorter way stays.
     let flat = RouteParams { unknown_cost: 1, ..RouteParams::default() };
     let mut c = SphController::new(params(Some(flat)), 2).unwrap();
+    c.record_force_terms(true);
     for &q in &pts {
         c.add_collision_point(q).unwrap();
     }
@@ -157,6 +160,7 @@ fn per_robot_targets_ignore_the_field() {
     let pts = wall(0.2, -0.4, 0.1);
     let go = |route: Option<RouteParams>| {
         let mut c = SphController::new(params(route), 2).unwrap();
+        c.record_force_terms(true);
         for &p in &pts {
             c.add_collision_point(p).unwrap();
         }
@@ -165,7 +169,7 @@ fn per_robot_targets_ignore_the_field() {
         for _ in 0..5 {
             c.step(&Observation::new(&obs, Targets::PerRobot(&targets)), &mut out).unwrap();
         }
-        (c.force_terms().to_vec(), out)
+        (c.force_terms().expect("force terms are recorded").to_vec(), out)
     };
     let (a, oa) = go(Some(RouteParams::default()));
     let (b, ob) = go(None);
@@ -192,6 +196,7 @@ fn route_parameters_are_validated_by_name() {
 fn the_field_is_rebuilt_only_when_the_points_or_the_visits_change() {
     let (robot, goal) = (Vector::new(0.0, 0.0), Vector::new(0.6, 0.0));
     let mut c = SphController::new(params(Some(RouteParams::default())), 1).unwrap();
+    c.record_force_terms(true);
     for p in wall(0.2, -0.4, 0.1) {
         c.add_collision_point(p).unwrap();
     }
@@ -233,11 +238,12 @@ fn step_with(
     o.measured = meas.as_deref();
     let mut out = vec![Command::default(); robots.len()];
     c.step(&o, &mut out).unwrap();
-    c.force_terms()[0]
+    c.force_terms().expect("force terms are recorded")[0]
 }
 
 fn controller(route: RouteParams, n: usize, points: &[Vector]) -> SphController {
     let mut c = SphController::new(params(Some(route)), n).unwrap();
+    c.record_force_terms(true);
     for &q in points {
         c.add_collision_point(q).unwrap();
     }

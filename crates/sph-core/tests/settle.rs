@@ -17,9 +17,10 @@ fn with(settle: Option<SettleParams>) -> SphParams {
 /// The force terms of one step from rest.
 fn terms(p: SphParams, robots: &[RobotObservation], targets: Targets<'_>) -> Vec<ForceTerms> {
     let mut c = SphController::new(p, robots.len()).unwrap();
+    c.record_force_terms(true);
     let mut out = vec![Command::default(); robots.len()];
     c.step(&Observation::new(robots, targets), &mut out).unwrap();
-    c.force_terms().to_vec()
+    c.force_terms().expect("force terms are recorded").to_vec()
 }
 
 #[test]
@@ -27,6 +28,7 @@ fn a_swarm_with_one_goal_is_untouched() {
     let robots = row(6);
     let run = |p: SphParams| {
         let mut c = SphController::new(p, robots.len()).unwrap();
+        c.record_force_terms(true);
         let mut out = vec![Command::default(); robots.len()];
         let mut all = Vec::new();
         for _ in 0..5 {
@@ -88,10 +90,11 @@ fn the_obstacle_term_fades_with_fade_obstacles() {
     let target = [Vector::new(0.3, 0.5)];
     let obstacle = |settle: Option<SettleParams>| {
         let mut c = SphController::new(with(settle), 1).unwrap();
+        c.record_force_terms(true);
         c.add_collision_point(Vector::new(0.25, 0.4)).unwrap();
         let mut out = [Command::default()];
         c.step(&Observation::new(&robot, Targets::PerRobot(&target)), &mut out).unwrap();
-        c.force_terms()[0].obstacle
+        c.force_terms().expect("force terms are recorded")[0].obstacle
     };
     let full = obstacle(None);
     assert!(full.x > 1e-3, "the point pushes the robot away: {full:?}");
@@ -110,6 +113,7 @@ fn the_approach_never_slows_into_the_dead_zone() {
         let robot = [RobotObservation::new(Vector::new(0.3, 0.4), 0.0)];
         let target = [Vector::new(0.3 + d, 0.4)];
         let mut c = SphController::new(with(Some(settle)), 1).unwrap();
+        c.record_force_terms(true);
         let mut out = [Command::default()];
         c.step(&Observation::new(&robot, Targets::PerRobot(&target)), &mut out).unwrap();
         c.velocities()[0]

@@ -14,6 +14,7 @@ fn stalled_robot_is_detected_after_expected_cycles() {
         let expected = params.detector.stall_cycles();
         assert_eq!(expected, (thr / (1.0 - zeta)).ceil() as u32);
         let mut c = SphController::new(params, 1).unwrap();
+        c.record_force_terms(true);
         let robots = [RobotObservation::new(Vector::new(0.2, 0.2), 0.0)];
         let obs = Observation::new(&robots, Targets::Single(Vector::new(50.0, 0.2)));
         let mut out = [Command::default()];
@@ -38,6 +39,7 @@ fn stalled_robot_is_detected_after_expected_cycles() {
 fn tracking_error_below_zeta_is_never_detected() {
     let params = SphParams::default();
     let mut c = SphController::new(params, 1).unwrap();
+    c.record_force_terms(true);
     let mut p = Vector::new(0.0, 0.0);
     let mut out = [Command::default()];
     for k in 0..10_000 {
@@ -59,6 +61,7 @@ fn stagnation_records_a_point_where_a_still_robot_hovers() {
     for cycles in [3.0, 10.0, 25.0] {
         let params = stagnation_only(StagnationParams { cycles, held_by_points: None, ..Default::default() });
         let mut c = SphController::new(params, 1).unwrap();
+        c.record_force_terms(true);
         let wall = Vector::new(0.32, 0.2);
         c.add_collision_point(wall).unwrap();
         let robots = [RobotObservation::new(Vector::new(0.2, 0.2), 0.3)];
@@ -103,6 +106,7 @@ fn stagnation_records_nothing_where_no_obstacle_term_acts() {
             ..Default::default()
         });
         let mut c = SphController::new(params, 1).unwrap();
+        c.record_force_terms(true);
         let robots = [RobotObservation::new(Vector::new(0.2, 0.2), 0.3)];
         let obs = Observation::new(&robots, Targets::Single(Vector::new(0.8, 0.2)));
         assert_eq!(
@@ -123,12 +127,13 @@ fn stagnation_records_only_where_the_points_hold_the_robot() {
     for (ahead, held, want) in [(0.3, Some(0.5), false), (0.3, None, true), (0.05, Some(0.5), true)] {
         let params = stagnation_only(StagnationParams { held_by_points: held, ..Default::default() });
         let mut c = SphController::new(params, 1).unwrap();
+        c.record_force_terms(true);
         c.add_collision_point(robot + Vector::new(ahead, 0.0)).unwrap();
         let robots = [RobotObservation::new(robot, 0.0)];
         let obs = Observation::new(&robots, Targets::Single(target));
         let mut out = [Command::default()];
         c.step(&obs, &mut out).unwrap();
-        let f = c.force_terms()[0];
+        let f = c.force_terms().expect("force terms are recorded")[0];
         let share = -f.obstacle.dot(&f.position) / f.position.norm_squared();
         assert!((share >= 0.5) == (ahead < 0.1), "point {ahead} m ahead cancels {share} of f_pos");
         let hit = cycles_to_first_detection(&mut c, &obs, 40).is_some();
@@ -158,6 +163,7 @@ fn stagnation_is_silent_near_the_goal_and_for_moving_robots() {
     let free = params.detector.stagnation.unwrap().free_radius;
     // Still, but inside the free radius of its target: the goal state.
     let mut c = SphController::new(params, 1).unwrap();
+    c.record_force_terms(true);
     let robots = [RobotObservation::new(Vector::new(0.5, 0.5), 0.0)];
     let obs = Observation::new(&robots, Targets::Single(Vector::new(0.5 + 0.9 * free, 0.5)));
     let mut out = [Command::default()];
@@ -167,6 +173,7 @@ fn stagnation_is_silent_near_the_goal_and_for_moving_robots() {
     assert_eq!(c.detections(), 0);
     // Far from its target and moving at twice the still speed: never recorded.
     let mut c = SphController::new(params, 1).unwrap();
+    c.record_force_terms(true);
     let speed = 2.0 * params.detector.stagnation.unwrap().speed;
     let mut p = Vector::new(0.0, 0.0);
     for _ in 0..500 {
@@ -181,6 +188,7 @@ fn stagnation_is_silent_near_the_goal_and_for_moving_robots() {
         ..SphParams::paper()
     };
     let mut c = SphController::new(paper, 1).unwrap();
+    c.record_force_terms(true);
     let robots = [RobotObservation::new(Vector::new(0.2, 0.2), 0.0)];
     for _ in 0..500 {
         c.step(&Observation::new(&robots, Targets::Single(Vector::new(0.8, 0.2))), &mut out).unwrap();
@@ -191,13 +199,14 @@ fn stagnation_is_silent_near_the_goal_and_for_moving_robots() {
 /// f_obs of one robot at `q` with target `goal` and the given points.
 fn obstacle_term(params: SphParams, q: Vector, goal: Vector, points: &[Vector]) -> Vector {
     let mut c = SphController::new(params, 1).unwrap();
+    c.record_force_terms(true);
     for p in points {
         c.add_collision_point(*p).unwrap();
     }
     let robots = [RobotObservation::new(q - Vector::new(params.drive.offset, 0.0), 0.0)];
     let mut out = [Command::default()];
     c.step(&Observation::new(&robots, Targets::Single(goal)), &mut out).unwrap();
-    c.force_terms()[0].obstacle
+    c.force_terms().expect("force terms are recorded")[0].obstacle
 }
 
 #[test]

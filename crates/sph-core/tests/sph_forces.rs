@@ -103,12 +103,13 @@ fn viscosity_drives_neighbour_velocities_together() {
     let p = [Vector::new(0.0, 0.0), Vector::new(0.0, 0.1)];
     let robots = obs_at(&p, &[0.0, 0.0]);
     let mut c = SphController::new(params, 2).unwrap();
+    c.record_force_terms(true);
     c.set_velocities(&[Vector::new(0.1, 0.0), Vector::new(-0.1, 0.0)]).unwrap();
     let mut out = [Command::default(); 2];
     let mut gap = 0.2;
     for k in 0..20 {
         c.step(&Observation::new(&robots, Targets::Single(Vector::zeros())), &mut out).unwrap();
-        let f = c.force_terms();
+        let f = c.force_terms().expect("force terms are recorded");
         let dv = c.velocities()[0] - c.velocities()[1];
         if k == 0 {
             assert!(f[0].sph.x < 0.0 && f[1].sph.x > 0.0, "{:?} {:?}", f[0].sph, f[1].sph);

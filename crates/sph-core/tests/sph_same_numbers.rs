@@ -64,13 +64,14 @@ fn obstacle_terms(
     pts: &[Vector],
 ) -> Vec<Vector> {
     let mut c = SphController::new(params, pos.len()).unwrap();
+    c.record_force_terms(true);
     for p in pts {
         c.add_collision_point(*p).unwrap();
     }
     let robots = obs_at(pos, head);
     let mut out = vec![Command::default(); pos.len()];
     c.step(&Observation::new(&robots, Targets::PerRobot(goals)), &mut out).unwrap();
-    c.force_terms().iter().map(|t| t.obstacle).collect()
+    c.force_terms().expect("force terms are recorded").iter().map(|t| t.obstacle).collect()
 }
 
 #[test]
@@ -120,6 +121,7 @@ fn crossing_run(params: SphParams, isa: Isa) -> (Vec<u32>, Vec<u32>, u64) {
     let goals: Vec<Vector> = pos.iter().map(|p| Vector::new(3.0, 3.0) - p).collect();
     let mut robots = obs_at(&pos, &hd);
     let mut c = SphController::new(params, n).unwrap();
+    c.record_force_terms(true);
     c.set_isa(isa).unwrap();
     assert_eq!(c.isa(), isa);
     let mut out = vec![Command::default(); n];
@@ -160,6 +162,7 @@ fn every_isa_gives_the_same_bits() {
     }
     for isa in Isa::ALL.into_iter().filter(|i| !i.is_available()) {
         let mut c = SphController::new(SphParams::default(), 1).unwrap();
+        c.record_force_terms(true);
         let e = c.set_isa(isa).unwrap_err();
         assert_eq!(e, CoreError::IsaUnavailable(isa.name()));
         assert_eq!(c.isa(), Isa::detect());

@@ -25,11 +25,17 @@ fn all_finite(out: &[Command]) -> bool {
 
 fn run_cycles(params: SphParams, robots: &[RobotObservation], goal: Vector, cycles: usize) -> Vec<Command> {
     let mut c = SphController::new(params, robots.len()).unwrap();
+    c.record_force_terms(true);
     let mut out = vec![Command::default(); robots.len()];
     for _ in 0..cycles {
         c.step(&Observation::new(robots, Targets::Single(goal)), &mut out).unwrap();
         assert!(all_finite(&out), "{out:?}");
-        assert!(c.force_terms().iter().all(|t| t.total().x.is_finite() && t.total().y.is_finite()));
+        assert!(
+            c.force_terms()
+                .expect("force terms are recorded")
+                .iter()
+                .all(|t| t.total().x.is_finite() && t.total().y.is_finite())
+        );
     }
     out
 }

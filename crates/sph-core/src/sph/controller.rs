@@ -43,6 +43,22 @@ impl ForceTerms {
     }
 }
 
+/// The two force terms of a robot's last step that the next step reads: the stagnation
+/// detector's gate and the circulation's engagement.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(super) struct PrevTerms {
+    /// f_obs (eq. 13), m/s².
+    pub(super) obstacle: Vector,
+    /// f_pos (eq. 7), m/s².
+    pub(super) position: Vector,
+}
+
+impl From<&ForceTerms> for PrevTerms {
+    fn from(t: &ForceTerms) -> Self {
+        PrevTerms { obstacle: t.obstacle, position: t.position }
+    }
+}
+
 /// The SPH swarm controller; with its detector enabled, the paper's method.
 ///
 /// See the [module documentation](super) for the equations. Construct with
@@ -104,7 +120,12 @@ pub struct SphController {
     pub(super) detections: u64,
     /// Per-step arrays in slot order.
     pub(super) scratch: Scratch,
-    /// The force terms of each robot in the last step, robot order.
+    /// f_obs and f_pos of each robot in the last step, robot order.
+    pub(super) prev: Vec<PrevTerms>,
+    /// Whether the step keeps every force term of every robot
+    /// ([`SphController::record_force_terms`]).
+    pub(super) record_terms: bool,
+    /// The force terms of each robot in the last step, robot order (empty unless recorded).
     pub(super) terms: Vec<ForceTerms>,
     /// The instruction-set level the step runs on ([`Isa::detect`] unless set).
     pub(super) isa: Isa,
@@ -156,6 +177,8 @@ impl SphController {
             circulation: Vec::new(),
             detections: 0,
             scratch: Scratch::default(),
+            prev: Vec::new(),
+            record_terms: false,
             terms: Vec::new(),
             isa: Isa::detect(),
             route: RouteMap::default(),
@@ -237,9 +260,38 @@ impl SphController {
         self.routes.get(i).copied().flatten().map(|s| s.dir)
     }
 
-    /// The force terms of every robot in the last step (original order).
-    pub fn force_terms(&self) -> &[ForceTerms] {
-        &self.terms
+    /// Keep every force term of every robot from now on (`true`), for
+    /// [`SphController::force_terms`], or stop keeping them (`false`, the default: 48 bytes a
+    /// robot that a large swarm need not spend). Starting to record clears the terms kept so
+    /// far; they fill in with the next step.
+    pub fn record_force_terms(&mut self, on: bool) {
+        self.record_terms = on;
+        self.terms.clear();
+        if on {
+            self.terms.resize(self.n, ForceTerms::default());
+        } else {
+            self.terms.shrink_to_fit();
+        }
+    }
+
+    /// The force terms of every robot in the last step (original order; zero before the first
+    /// step and for a robot left out); `None` unless [`SphController::record_force_terms`]
+    /// turned recording on.
+    ///
+    /// ```
+    /// use sph_core::prelude::*;
+    /// let mut c = SphController::new(SphParams::default(), 1)?;
+    /// assert!(c.force_terms().is_none());
+    /// c.record_force_terms(true);
+    /// let robots = [RobotObservation::new(Vector::new(0.0, 0.0), 0.0)];
+    /// let mut out = [Command::default()];
+    /// c.step(&Observation::new(&robots, Targets::Single(Vector::new(1.0, 0.0))), &mut out)?;
+    /// let pull = c.force_terms().map(|t| t[0].position.x);
+    /// assert!(pull.is_some_and(|x| x > 0.0)); // f_pos pulls towards the goal
+    /// # Ok::<(), sph_core::error::CoreError>(())
+    /// ```
+    pub fn force_terms(&self) -> Option<&[ForceTerms]> {
+        self.record_terms.then_some(&self.terms[..])
     }
 
     /// Add a collision point by hand (e.g. shared from another swarm, or a known hazard).
@@ -304,8 +356,12 @@ impl Controller for SphController {
         self.hits.resize(n, 0);
         self.circulation.clear();
         self.circulation.resize(n, (0, 0));
+        self.prev.clear();
+        self.prev.resize(n, PrevTerms::default());
         self.terms.clear();
-        self.terms.resize(n, ForceTerms::default());
+        if self.record_terms {
+            self.terms.resize(n, ForceTerms::default());
+        }
         self.memory.clear();
         self.route.clear();
         self.routes.clear();
@@ -315,12 +371,10 @@ impl Controller for SphController {
         self.cleared = 0;
         self.detections = 0;
         let s = &mut self.scratch;
-        for v in [&mut s.pos_x, &mut s.pos_y, &mut s.density, &mut s.pressure] {
+        for v in [&mut s.pos_x, &mut s.pos_y] {
             v.clear();
             v.reserve(n);
         }
-        s.slots.clear();
-        s.slots.reserve(n);
         s.slot_of.clear();
         s.slot_of.resize(n, u32::MAX);
     }

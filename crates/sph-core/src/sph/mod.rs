@@ -25,7 +25,8 @@
 //! Robots are sorted into a uniform cell grid of side κh each step (counting sort, O(N)); the
 //! kernel of each neighbour pair is evaluated once, in a first pass that also builds a
 //! neighbour list; the velocity-gradient/stress pass and the force pass then reuse it, reading a
-//! neighbour as one 32-byte record. The obstacle term is summed from the points' side (each
+//! neighbour as one 32-byte record. The three passes run row by row of cells in waves, so the
+//! neighbour list only ever holds three rows (a large swarm's memory is its per-robot state). The obstacle term is summed from the points' side (each
 //! collision point queries the robots' grid). All buffers are kept between steps: a warm step
 //! allocates nothing. [`NeighborSearch::AllPairs`] keeps the O(N²) form as the reference the
 //! grid is tested against.
@@ -35,7 +36,7 @@
 //! - `params.rs`: [`SphParams`], its validation, [`SphParams::paper`] / [`SphParams::default`],
 //!   and the reference densities ([`rest_density_hex`], [`crowd_density`]).
 //! - `scratch.rs`: the per-step arrays in cell (slot) order, and the 32-byte neighbour record.
-//! - `passes.rs`: the pair passes (density, stress, force) over the neighbour list.
+//! - `passes.rs`: the pair passes (density, stress, force), fused over cell rows in bands.
 //! - `obstacle.rs`: the obstacle term (eq. 13) and its scan arrays.
 //! - `parallel.rs` (feature `parallel`): the same step over the threads of the current rayon
 //!   pool, to the same bits.

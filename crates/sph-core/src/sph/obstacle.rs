@@ -159,6 +159,10 @@ impl SphController {
         if s.point_x.is_empty() || self.params.k_obs == 0.0 {
             return;
         }
+        // The goal distances in slot order, gathered only for this pass (grid search only).
+        let d_goal = &self.goal_distance;
+        s.goal_distance.clear();
+        s.goal_distance.extend(self.grid.order().iter().map(|&i| d_goal[i as usize]));
         let k = self.obstacle_kernel;
         let rmin2 = self.params.r_min_obs * self.params.r_min_obs;
         // Without a horizon every robot's reach is infinite and nothing fades (δ⁻¹ = 0).

@@ -1,17 +1,42 @@
-//! The pair passes of the SPH step over the neighbour list, in slot order: density
-//! (eq. 2, and the pair list), pressure and stress (eq. 4–5), and the forces f_sph and f_rep
-//! (eq. 3, 6).
+//! The pair passes of the SPH step: density (eq. 2, and the neighbour list), pressure and
+//! stress (eq. 4–5), and the forces f_sph and f_rep (eq. 3, 6), fused over cell rows.
+//!
+//! A slot's forward half shell lies in its own cell row and the next, so each pass of row r
+//! needs only rows r and r + 1 of the pass before it. The passes therefore run in *waves*:
+//! wave w lists the pairs of row w and sums their densities, then runs the stress pass of row
+//! w − 1, then the force pass of row w − 2. The neighbour list of a row lives for three waves,
+//! in a ring of three row lists, so the list never holds more than three rows (the whole
+//! list would cost about 12 bytes a pair, 120 bytes a robot at 20 neighbours).
+//!
+//! Every robot's sums see the same terms in the same order as three whole passes over the
+//! slots would (its start value, the terms of its lower-slot neighbours in slot order, then
+//! its own forward sum), so the result is the same to the bit.
+//!
+//! The slots are cut into [`Band`]s of whole rows: one for the serial step, several for the
+//! parallel one. A band recomputes the rows around its own that its sums depend on (three
+//! before, two after: the halo), so bands run independently and still give the same bits.
 
 use alloc::vec::Vec;
 
+use crate::grid::CellGrid;
+#[cfg(feature = "parallel")]
+use crate::isa::Job;
 use crate::isa::{COMPACT_SLACK, Candidates, Level};
-use crate::kernel::fast_exp_neg;
+use crate::kernel::{Kernel, fast_exp_neg};
 use crate::math::{Real, Vector};
 
 use super::controller::SphController;
-use super::options::NeighborSearch;
 use super::params::SphParams;
-use super::scratch::{MASS_OVER_DENSITY, POS_X, POS_Y, STRESS_XX, STRESS_XY, STRESS_YY, VEL_X, VEL_Y};
+use super::route::Steer;
+use super::scratch::{MASS_OVER_DENSITY, POS_X, POS_Y, STRESS_XX, STRESS_XY, STRESS_YY, Slot, VEL_X, VEL_Y};
+
+/// Rows before a band's own that it recomputes: its first row's forces need the stress of
+/// the row before, which needs that row's velocity gradient from the row before it, which
+/// needs the density of the row before that.
+const HALO_BEFORE: usize = 3;
+/// Rows after a band's own whose positions it reads: its last row's forces need the stress
+/// of the next row, which needs the density of the row after it.
+const HALO_AFTER: usize = 2;
 
 impl SphController {
     /// The Tait equation of state (eq. 5) for every slot, `rho` → `out`.
@@ -35,98 +60,263 @@ impl SphController {
             }
         }
     }
+}
 
-    /// With routing and `no_cohesion_when_routed` ([`super::RouteParams`]): a robot the field
-    /// routes (its straight way to the goal is blocked) gets no negative pressure.
+/// With routing and `no_cohesion_when_routed` ([`super::RouteParams`]): whether a robot the
+/// field steers with `route` is routed (its straight way to the goal is blocked), so that it
+/// gets no negative pressure.
+#[inline(always)]
+fn no_cohesion(p: &SphParams, route: Option<Steer>) -> bool {
+    match (p.route, route) {
+        (Some(rp), Some(st)) => rp.no_cohesion_when_routed && st.travel > rp.cohesion_detour * st.straight,
+        _ => false,
+    }
+}
+
+/// The slots of the pair passes in rows: the grid's cell rows, or one row of every slot (the
+/// all-pairs search).
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Rows<'a> {
+    /// The cell rows of the robots' grid.
+    Grid(&'a CellGrid),
+    /// One row of this many slots, each slot's candidates every later slot.
+    All(usize),
+}
+
+impl Rows<'_> {
+    /// Number of rows.
     #[inline(always)]
-    pub(super) fn clamp_routed_pressure(
-        p: &SphParams,
-        routes: &[Option<super::route::Steer>],
-        slot_of: &[u32],
-        pressure: &mut [Real],
-    ) {
-        let Some(rp) = p.route.filter(|r| r.no_cohesion_when_routed) else { return };
-        for (i, r) in routes.iter().enumerate() {
-            if r.is_some_and(|st| st.travel > rp.cohesion_detour * st.straight)
-                && let Some(pr) = slot_of.get(i).and_then(|&a| pressure.get_mut(a as usize))
-            {
-                *pr = pr.max(0.0);
+    pub(super) fn count(&self) -> usize {
+        match self {
+            Rows::Grid(g) => g.rows(),
+            Rows::All(_) => 1,
+        }
+    }
+
+    /// The first slot of row `y`; `start(count())` is the slot count.
+    #[inline(always)]
+    pub(super) fn start(&self, y: usize) -> usize {
+        match self {
+            Rows::Grid(g) => g.row_start(y) as usize,
+            Rows::All(n) => {
+                if y == 0 {
+                    0
+                } else {
+                    *n
+                }
             }
         }
     }
 
-    /// Pass 1: the pair list and the density, in slot order. Each unordered pair of
-    /// neighbours is found once (a forward half shell of cells), filtered on the squared
-    /// distance, and its kernel evaluated once in one contiguous (vectorising) loop.
+    /// The candidate ranges of slot `a`'s forward half shell (slots after `a` only).
     #[inline(always)]
-    pub(super) fn pass_density<L: Level>(&mut self, count: usize, level: L) {
-        let s = &mut self.scratch;
-        let k = self.kernel;
-        let m = self.params.mass;
-        let mut used = 0usize;
+    fn ranges(&self, a: usize) -> [(u32, u32); 2] {
+        match self {
+            Rows::Grid(g) => g.half_shell_ranges(a as u32),
+            Rows::All(n) => [(a as u32 + 1, *n as u32), (0, 0)],
+        }
+    }
+}
+
+/// What every band of a step reads.
+pub(super) struct PassInput<'a> {
+    /// The rows of the slots.
+    pub(super) rows: Rows<'a>,
+    /// The robot of each slot.
+    pub(super) order: &'a [u32],
+    /// Each robot's effective centre, m (robot order).
+    pub(super) centres: &'a [Vector],
+    /// Each robot's velocity state, m/s (robot order).
+    pub(super) velocity: &'a [Vector],
+    /// What the routing field says to each robot (robot order; empty without it).
+    pub(super) routes: &'a [Option<Steer>],
+    /// x of each slot's effective centre, m.
+    pub(super) px: &'a [Real],
+    /// y of each slot's effective centre, m.
+    pub(super) py: &'a [Real],
+    /// The parameters.
+    pub(super) params: &'a SphParams,
+    /// The interaction kernel.
+    pub(super) kernel: Kernel,
+}
+
+/// The neighbour list of one cell row.
+#[derive(Debug, Clone, Default)]
+struct RowPairs {
+    /// The pairs of the row's k-th slot are `start[k]..start[k + 1]`.
+    start: Vec<u32>,
+    /// The neighbour of each pair, as an index into the band's arrays (a high-water-mark
+    /// buffer: its length is the most any row needed).
+    nbr: Vec<u32>,
+    /// W of each pair, m⁻² (r², m², until the row's kernel loop evaluates it in place).
+    kernel: Vec<Real>,
+    /// The repulsion factor W / max(r², r_min²) of each pair (eq. 6), m⁻⁴.
+    rep: Vec<Real>,
+}
+
+/// One band of whole cell rows and the arrays of its pair passes, indexed from its first
+/// halo slot.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Band {
+    /// The band's own rows are `y0..y1`.
+    y0: usize,
+    /// See `y0`.
+    y1: usize,
+    /// The band's own slots are `lo..hi`: the results of these are the step's.
+    pub(super) lo: usize,
+    /// See `lo`.
+    pub(super) hi: usize,
+    /// The slot of the arrays' index 0 (the first slot of the halo before).
+    base: usize,
+    /// The neighbour record of each slot (position, velocity, m/ρ, σ/ρ²).
+    slots: Vec<Slot>,
+    /// Density ρ of each slot (eq. 2), m⁻² (mass unit m).
+    density: Vec<Real>,
+    /// Pressure p of each slot (eq. 5), m²/s² × m⁻².
+    pressure: Vec<Real>,
+    /// Per slot: the velocity-gradient accumulators L_xx, L_xy, L_yx, L_yy (s⁻¹) until its
+    /// stress is computed, then the force accumulators f_sph (x, y) in m/s² and f_rep (x, y)
+    /// before the gain K_rep, m⁻³. A row's stress is computed in the wave after the last
+    /// term is added to its gradient and before the first is added to its force.
+    acc: Vec<[Real; 4]>,
+    /// The neighbour lists of the last three rows (row r in `ring[r % 3]`).
+    ring: [RowPairs; 3],
+}
+
+impl Band {
+    /// The results of own slot `a`: density, pressure, and f_sph (x, y), f_rep (x, y) before
+    /// K_rep.
+    #[inline(always)]
+    pub(super) fn result(&self, a: usize) -> (Real, Real, [Real; 4]) {
+        let k = a - self.base;
+        (self.density[k], self.pressure[k], self.acc[k])
+    }
+
+    /// Run the three passes over the band's rows. Forces are summed for rows `y0 − 1 .. y1`
+    /// (row y0's include the terms of row y0 − 1's pairs), so stresses are needed for rows
+    /// `y0 − 1 ..= y1`, velocity gradients from the pairs of rows `y0 − 2 ..= y1`, and
+    /// densities from those of rows `y0 − 3 ..= y1 + 1` (all within the field's rows).
+    #[inline(always)]
+    fn run<L: Level>(&mut self, inp: &PassInput<'_>, level: L) {
+        let p = inp.params;
+        let rows = inp.rows.count();
+        let (y0, y1) = (self.y0, self.y1);
+        let first_density = y0.saturating_sub(HALO_BEFORE);
+        let (end_density, end_stress) = ((y1 + HALO_AFTER).min(rows), (y1 + 1).min(rows));
+        let (first_gradient, first_force) = (y0.saturating_sub(2), y0.saturating_sub(1));
+        self.base = inp.rows.start(first_density);
+        let end = inp.rows.start((y1 + HALO_AFTER + 1).min(rows));
+        let (q, vel) = (inp.centres, inp.velocity);
+        let len = end - self.base;
+        reserve_for(&mut self.slots, len);
+        reserve_for(&mut self.density, len);
+        reserve_for(&mut self.pressure, len);
+        reserve_for(&mut self.acc, len);
+        self.slots.clear();
+        self.slots.extend(inp.order[self.base..end].iter().map(|&i| {
+            let (q, v) = (q[i as usize], vel[i as usize]);
+            let mut r = [0.0; 8];
+            (r[POS_X], r[POS_Y], r[VEL_X], r[VEL_Y]) = (q.x, q.y, v.x, v.y);
+            r
+        }));
+        self.density.clear();
+        self.density.resize(len, p.mass * inp.kernel.w0());
+        // Every entry the step reads is written by the stress pass of its row.
+        self.pressure.resize(len, 0.0);
+        self.acc.clear();
+        self.acc.resize(len, [0.0; 4]);
+        let half_rho_r = p.repulsion_density.map(|rho_r| 0.5 * rho_r / p.mass);
+        for w in first_density..y1 + 2 {
+            if w < end_density {
+                self.list_row(inp, w, level);
+                self.density_row(inp, w);
+            }
+            if let Some(r) = w.checked_sub(1).filter(|&r| r >= first_gradient && r < end_stress) {
+                self.gradient_row(inp, r);
+                if r >= first_force {
+                    self.stress_row(inp, r);
+                }
+            }
+            if let Some(r) = w.checked_sub(2).filter(|&r| r >= first_force && r < y1) {
+                match half_rho_r {
+                    None => self.force_row::<false>(inp, r, 0.0),
+                    Some(h) => self.force_row::<true>(inp, r, h),
+                }
+            }
+        }
+    }
+
+    /// The slots of row `r` as band indices.
+    #[inline(always)]
+    fn local(&self, inp: &PassInput<'_>, r: usize) -> (usize, usize) {
+        (inp.rows.start(r) - self.base, inp.rows.start(r + 1) - self.base)
+    }
+
+    /// The neighbour list of row `r`: each unordered pair of neighbours is found once (the
+    /// forward half shell), filtered on the squared distance, and its kernel and repulsion
+    /// factor evaluated in one contiguous (vectorising) loop.
+    #[inline(always)]
+    fn list_row<L: Level>(&mut self, inp: &PassInput<'_>, r: usize, level: L) {
+        let k = inp.kernel;
+        let (lo, hi) = (inp.rows.start(r), inp.rows.start(r + 1));
+        let rp = &mut self.ring[r % 3];
         // Every entry is written below: resizing (not clearing) sets no memory in steady state.
-        s.pair_start.resize(count + 1, 0);
-        for a in 0..count {
-            s.pair_start[a] = used as u32;
-            let pa = Vector::new(s.pos_x[a], s.pos_y[a]);
-            let ranges = match self.params.search {
-                NeighborSearch::Grid => self.grid.half_shell_ranges(a as u32),
-                NeighborSearch::AllPairs => [(a as u32 + 1, count as u32), (0, 0)],
-            };
-            let c = Candidates { a: [pa.x, pa.y], px: &s.pos_x, py: &s.pos_y, cutoff2: k.cutoff2 };
-            used += compact_row(level, &c, ranges, &mut s.pair_neighbour, &mut s.pair_kernel, used);
+        rp.start.resize(hi - lo + 1, 0);
+        let mut used = 0usize;
+        for a in lo..hi {
+            rp.start[a - lo] = used as u32;
+            let c = Candidates { a: [inp.px[a], inp.py[a]], px: inp.px, py: inp.py, cutoff2: k.cutoff2 };
+            used += compact_row(level, &c, inp.rows.ranges(a), &mut rp.nbr, &mut rp.kernel, used);
         }
-        s.pair_start[count] = used as u32;
-        // W from r², in place, and the repulsion factor W/max(r², r_min²), once per pair
-        // (vectorises).
+        rp.start[hi - lo] = used as u32;
         let (alpha, c) = (k.alpha, -k.inv_h2);
-        let rmin2 = self.params.r_min_rep * self.params.r_min_rep;
-        if s.pair_repulsion.len() < used {
-            s.pair_repulsion.resize(s.pair_neighbour.len().max(used), 0.0);
+        let rmin2 = inp.params.r_min_rep * inp.params.r_min_rep;
+        if rp.rep.len() < used {
+            rp.rep.resize(rp.nbr.len().max(used), 0.0);
         }
-        for (w, q) in s.pair_kernel[..used].iter_mut().zip(&mut s.pair_repulsion[..used]) {
+        for (w, q) in rp.kernel[..used].iter_mut().zip(&mut rp.rep[..used]) {
             let r2 = *w;
             *w = alpha * fast_exp_neg(r2 * c);
             *q = *w / if r2 > rmin2 { r2 } else { rmin2 };
         }
-        s.density.clear();
-        s.density.resize(count, m * k.w0());
-        let rho = &mut s.density[..count];
-        for a in 0..count {
-            let (b, e) = (s.pair_start[a] as usize, s.pair_start[a + 1] as usize);
+        let base = self.base as u32;
+        rp.nbr[..used].iter_mut().for_each(|j| *j -= base);
+    }
+
+    /// Pass 1 for row `r`: the density terms of its pairs, then m/ρ of its slots (every
+    /// term of theirs is in: the row before and this one are done).
+    #[inline(always)]
+    fn density_row(&mut self, inp: &PassInput<'_>, r: usize) {
+        let m = inp.params.mass;
+        let (lo, hi) = self.local(inp, r);
+        let (rp, rho) = (&self.ring[r % 3], &mut self.density[..]);
+        for a in lo..hi {
+            let (b, e) = (rp.start[a - lo] as usize, rp.start[a - lo + 1] as usize);
             let mut acc = 0.0;
-            for (&j, &w) in s.pair_neighbour[b..e].iter().zip(&s.pair_kernel[b..e]) {
+            for (&j, &w) in rp.nbr[b..e].iter().zip(&rp.kernel[b..e]) {
                 acc += w;
                 rho[j as usize] += m * w;
             }
             rho[a] += m * acc;
         }
-        for (r, &rho) in s.slots[..count].iter_mut().zip(rho.iter()) {
-            r[MASS_OVER_DENSITY] = m / rho;
+        for (s, &rho) in self.slots[lo..hi].iter_mut().zip(&self.density[lo..hi]) {
+            s[MASS_OVER_DENSITY] = m / rho;
         }
     }
 
-    /// Pass 2: pressure, velocity gradient and σ/ρ², in slot order.
+    /// Pass 2 for row `r`: the velocity-gradient terms of its pairs.
     #[inline(always)]
-    pub(super) fn pass_stress(&mut self, count: usize) {
-        let mu = self.params.viscosity;
-        let f = self.params.options.stress.factor();
-        let c_grad = -2.0 * self.kernel.inv_h2;
-        let s = &mut self.scratch;
-        // Every entry is written below: resizing (not clearing) sets no memory in steady state.
-        s.pressure.resize(count, 0.0);
-        Self::pressures(&self.params, &s.density[..count], &mut s.pressure[..count]);
-        Self::clamp_routed_pressure(&self.params, &self.routes, &s.slot_of, &mut s.pressure);
-        s.vel_grad.clear();
-        s.vel_grad.resize(count, [0.0; 4]);
-        let l = &mut s.vel_grad[..count];
-        let rec = &s.slots[..count];
-        for a in 0..count {
-            let (b, e) = (s.pair_start[a] as usize, s.pair_start[a + 1] as usize);
+    fn gradient_row(&mut self, inp: &PassInput<'_>, r: usize) {
+        let c_grad = -2.0 * inp.kernel.inv_h2;
+        let (lo, hi) = self.local(inp, r);
+        let rp = &self.ring[r % 3];
+        let (rec, l) = (&self.slots[..], &mut self.acc[..]);
+        for a in lo..hi {
+            let (b, e) = (rp.start[a - lo] as usize, rp.start[a - lo + 1] as usize);
             let ra = &rec[a];
             let (xa, ya, vxa, vya, cj) = (ra[POS_X], ra[POS_Y], ra[VEL_X], ra[VEL_Y], ra[MASS_OVER_DENSITY]);
             let mut acc = [0.0; 4];
-            for (&j, &w) in s.pair_neighbour[b..e].iter().zip(&s.pair_kernel[b..e]) {
+            for (&j, &w) in rp.nbr[b..e].iter().zip(&rp.kernel[b..e]) {
                 let j = j as usize;
                 let rj = &rec[j];
                 // ∇_a W_aj = c_grad w (q_a − q_j);  ∇_j W_ja = −∇_a W_aj.
@@ -147,52 +337,57 @@ impl SphController {
                 l[a][k] += acc[k];
             }
         }
-        for a in 0..count {
-            let [lxx, lxy, lyx, lyy] = s.vel_grad[a];
+    }
+
+    /// Row `r`'s pressures and σ/ρ² (its gradients are complete), then its accumulators
+    /// cleared for the forces.
+    #[inline(always)]
+    fn stress_row(&mut self, inp: &PassInput<'_>, r: usize) {
+        let p = inp.params;
+        let (mu, f) = (p.viscosity, p.options.stress.factor());
+        let (lo, hi) = self.local(inp, r);
+        SphController::pressures(p, &self.density[lo..hi], &mut self.pressure[lo..hi]);
+        if !inp.routes.is_empty() {
+            for a in lo..hi {
+                let i = inp.order[self.base + a] as usize;
+                if no_cohesion(p, inp.routes.get(i).copied().flatten()) {
+                    self.pressure[a] = self.pressure[a].max(0.0);
+                }
+            }
+        }
+        for a in lo..hi {
+            let [lxx, lxy, lyx, lyy] = self.acc[a];
             let div = lxx + lyy;
-            let p = s.pressure[a];
-            let sxx = -p + mu * (2.0 * lxx - f * div);
-            let syy = -p + mu * (2.0 * lyy - f * div);
+            let pr = self.pressure[a];
+            let sxx = -pr + mu * (2.0 * lxx - f * div);
+            let syy = -pr + mu * (2.0 * lyy - f * div);
             let sxy = mu * (lyx + lxy);
-            let inv_r2 = 1.0 / (s.density[a] * s.density[a]);
-            let r = &mut s.slots[a];
-            r[STRESS_XX] = sxx * inv_r2;
-            r[STRESS_XY] = sxy * inv_r2;
-            r[STRESS_YY] = syy * inv_r2;
+            let inv_r2 = 1.0 / (self.density[a] * self.density[a]);
+            let s = &mut self.slots[a];
+            s[STRESS_XX] = sxx * inv_r2;
+            s[STRESS_XY] = sxy * inv_r2;
+            s[STRESS_YY] = syy * inv_r2;
+            self.acc[a] = [0.0; 4];
         }
     }
 
-    /// Pass 3: f_sph and f_rep, in slot order; each pair's terms are applied to both robots
-    /// with opposite signs.
-    #[inline(always)]
-    pub(super) fn pass_force(&mut self, count: usize) {
-        match self.params.repulsion_density {
-            None => self.pass_force_with::<false>(count, 0.0),
-            Some(rho_r) => self.pass_force_with::<true>(count, 0.5 * rho_r / self.params.mass),
-        }
-    }
-
-    /// [`Self::pass_force`] with the repulsion crowd-weighted (`WEIGHTED`: by
+    /// Pass 3 for row `r`: the f_sph and f_rep terms of its pairs, added to the lower slot
+    /// and subtracted from the higher, the repulsion crowd-weighted (`WEIGHTED`, by
     /// `min(1, half_rho_r (m/ρ_a + m/ρ_j))²`, `half_rho_r` = ρ_r/(2m)) or not; two monomorphs
-    /// so that the paper's form runs the same instructions as before the option existed.
+    /// so that the paper's form runs no weighting instructions.
     #[inline(always)]
-    fn pass_force_with<const WEIGHTED: bool>(&mut self, count: usize, half_rho_r: Real) {
-        let m = self.params.mass;
-        let c_grad = -2.0 * self.kernel.inv_h2;
-        let s = &mut self.scratch;
-        s.sph_rep_force.clear();
-        s.sph_rep_force.resize(count, [0.0; 4]);
-        let out = &mut s.sph_rep_force[..count];
-        let rec = &s.slots[..count];
-        for a in 0..count {
-            let (b, e) = (s.pair_start[a] as usize, s.pair_start[a + 1] as usize);
+    fn force_row<const WEIGHTED: bool>(&mut self, inp: &PassInput<'_>, r: usize, half_rho_r: Real) {
+        let (lo, hi) = self.local(inp, r);
+        let m = inp.params.mass;
+        let c_grad = -2.0 * inp.kernel.inv_h2;
+        let (rp, rec, out) = (&self.ring[r % 3], &self.slots[..], &mut self.acc[..]);
+        for a in lo..hi {
+            let (b, e) = (rp.start[a - lo] as usize, rp.start[a - lo + 1] as usize);
             let ra = &rec[a];
             let (xa, ya, axx, axy, ayy) = (ra[POS_X], ra[POS_Y], ra[STRESS_XX], ra[STRESS_XY], ra[STRESS_YY]);
             let mra = ra[MASS_OVER_DENSITY];
             let mut acc = [0.0; 4];
-            for ((&j, &w), &cr) in
-                s.pair_neighbour[b..e].iter().zip(&s.pair_kernel[b..e]).zip(&s.pair_repulsion[b..e])
-            {
+            for ((&j, &w), &cr) in rp.nbr[b..e].iter().zip(&rp.kernel[b..e]).zip(&rp.rep[b..e]) {
                 let j = j as usize;
                 let rj = &rec[j];
                 let cr = if WEIGHTED {
@@ -219,13 +414,141 @@ impl SphController {
     }
 }
 
+/// The bands of a step and where each slot's results are.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Bands {
+    /// The bands in slot order (only the first `used` are this step's).
+    bands: Vec<Band>,
+    /// Number of bands this step.
+    used: usize,
+}
+
+impl Bands {
+    /// Cut the rows of `rows` into bands of about `target` slots of whole rows (none without rows).
+    pub(super) fn plan(&mut self, rows: Rows<'_>, target: usize) {
+        let n = rows.count();
+        let mut k = 0;
+        if n == 0 {
+            self.used = 0;
+            return;
+        }
+        let mut y = 0;
+        loop {
+            let lo = rows.start(y);
+            let mut y1 = (y + 1).min(n);
+            while y1 < n && rows.start(y1) - lo < target {
+                y1 += 1;
+            }
+            if k == self.bands.len() {
+                self.bands.push(Band::default());
+            }
+            let b = &mut self.bands[k];
+            (b.y0, b.y1, b.lo, b.hi) = (y, y1, lo, rows.start(y1));
+            k += 1;
+            y = y1;
+            if y >= n {
+                break;
+            }
+        }
+        self.used = k;
+    }
+
+    /// This step's bands.
+    pub(super) fn bands_mut(&mut self) -> &mut [Band] {
+        &mut self.bands[..self.used]
+    }
+
+    /// The own slot ranges `lo..hi` of this step's bands, in slot order.
+    #[cfg(feature = "parallel")]
+    pub(super) fn bounds(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.bands[..self.used].iter().map(|b| (b.lo, b.hi))
+    }
+
+    /// The results of slot `a` ([`Band::result`]).
+    #[inline(always)]
+    pub(super) fn result(&self, a: usize) -> (Real, Real, [Real; 4]) {
+        let bands = &self.bands[..self.used];
+        let b = match bands.binary_search_by(|b| {
+            if b.hi <= a {
+                core::cmp::Ordering::Less
+            } else if b.lo > a {
+                core::cmp::Ordering::Greater
+            } else {
+                core::cmp::Ordering::Equal
+            }
+        }) {
+            Ok(b) => b,
+            Err(b) => b.min(bands.len() - 1),
+        };
+        bands[b].result(a)
+    }
+}
+
+/// One band's passes as an [`isa::Job`](crate::isa::Job) (the compaction and the kernel loop
+/// run on the step's instruction-set level).
+#[cfg(feature = "parallel")]
+pub(super) struct BandJob<'a, 'i> {
+    /// What every band reads.
+    pub(super) inp: &'a PassInput<'i>,
+    /// The band.
+    pub(super) band: &'a mut Band,
+}
+
+#[cfg(feature = "parallel")]
+impl Job for BandJob<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<L: Level>(self, level: L) {
+        self.band.run(self.inp, level);
+    }
+}
+
+impl SphController {
+    /// The three pair passes over the `count` sorted slots in one band (the serial step).
+    #[inline(always)]
+    pub(super) fn pair_passes<L: Level>(&mut self, count: usize, level: L) {
+        let s = &mut self.scratch;
+        let rows = match self.params.search {
+            super::options::NeighborSearch::Grid => Rows::Grid(&self.grid),
+            super::options::NeighborSearch::AllPairs => Rows::All(count),
+        };
+        let order = match self.params.search {
+            super::options::NeighborSearch::Grid => self.grid.order(),
+            super::options::NeighborSearch::AllPairs => &s.active,
+        };
+        s.bands.plan(rows, usize::MAX);
+        let inp = PassInput {
+            rows,
+            order,
+            centres: &self.centres,
+            velocity: &self.velocity,
+            routes: &self.routes,
+            px: &s.pos_x,
+            py: &s.pos_y,
+            params: &self.params,
+            kernel: self.kernel,
+        };
+        for band in s.bands.bands_mut() {
+            band.run(&inp, level);
+        }
+    }
+}
+
+/// Make room for `len` entries in `v` with a sixteenth to spare: a band's rows change a little
+/// from step to step, and `Vec`'s own growth would double the array.
+fn reserve_for<T>(v: &mut Vec<T>, len: usize) {
+    if v.capacity() < len {
+        v.clear();
+        v.reserve_exact(len + len / 16);
+    }
+}
+
 /// Append the neighbours within the cut-off of one slot's candidate `ranges` to `nbr` and
-/// `kernel` (r² for now) at `used`; returns how many were kept. Both buffers grow by doubling
-/// to hold the candidates plus the [`COMPACT_SLACK`] a vector compaction writes beyond what it
-/// keeps. Shared by the serial pass and the parallel step's chunks, so both keep the same
-/// neighbours in the same order.
+/// `kernel` (r² for now) at `used`; returns how many were kept. Both buffers grow to hold the
+/// candidates plus the [`COMPACT_SLACK`] a vector compaction writes beyond what it keeps, by
+/// at least an eighth (so a list that grows row by row is copied a bounded number of times).
 #[inline(always)]
-pub(super) fn compact_row<L: Level>(
+fn compact_row<L: Level>(
     level: L,
     c: &Candidates<'_>,
     ranges: [(u32, u32); 2],
@@ -236,7 +559,7 @@ pub(super) fn compact_row<L: Level>(
     let total: usize = ranges.iter().map(|&(lo, hi)| hi.saturating_sub(lo) as usize).sum();
     let room = total + COMPACT_SLACK;
     if nbr.len() < used + room {
-        let want = (used + room).max(2 * nbr.len());
+        let want = (used + room).max(nbr.len() + nbr.len() / 8);
         nbr.resize(want, 0);
         kernel.resize(want, 0.0);
     }

@@ -1,5 +1,5 @@
 //! The per-step arrays of the SPH step, in cell (slot) order, and the neighbour record the pair
-//! passes read.
+//! passes read (kept per band by `passes.rs`).
 //!
 //! A *slot* is a robot's place in the cell order of this step (`Scratch::slot_of` maps robot
 //! index to slot). Every array here is kept between steps, so a warm step allocates nothing.
@@ -38,32 +38,8 @@ pub(super) struct Scratch {
     pub(super) pos_x: Vec<Real>,
     /// y of each slot's effective centre, m (see `pos_x`).
     pub(super) pos_y: Vec<Real>,
-    /// The neighbour record of each slot.
-    pub(super) slots: Vec<Slot>,
-    /// Density ρ of each slot (eq. 2), m⁻² (mass unit m).
-    pub(super) density: Vec<Real>,
-    /// Pressure p of each slot (eq. 5), m²/s² × m⁻².
-    pub(super) pressure: Vec<Real>,
-    /// Velocity-gradient accumulators L_xx, L_xy, L_yx, L_yy of each slot, s⁻¹.
-    pub(super) vel_grad: Vec<[Real; 4]>,
-    /// Force accumulators of each slot: f_sph (x, y) in m/s², then f_rep (x, y) before the
-    /// gain K_rep, m⁻³.
-    pub(super) sph_rep_force: Vec<[Real; 4]>,
-    /// Pair list offsets: the pairs of slot a are `pair_start[a]..pair_start[a + 1]`. Each
-    /// unordered neighbour pair is listed once, as (a, j) with a < j in slot order; offsets
-    /// are recomputed from the positions every step.
-    pub(super) pair_start: Vec<u32>,
-    /// The neighbour slot j of each pair. With `pair_kernel`, 8 bytes a pair in two plain
-    /// arrays (so the kernel loop vectorises without shuffles and the list stays in cache at
-    /// large N); a fixed buffer whose length is a high-water mark.
-    pub(super) pair_neighbour: Vec<u32>,
-    /// The kernel value W_aj of each pair, m⁻² (the squared distance r², m², until the
-    /// density pass evaluates the kernel in place); a high-water-mark buffer like
-    /// `pair_neighbour`.
-    pub(super) pair_kernel: Vec<Real>,
-    /// The repulsion factor W / max(r², r_min²) of each pair (eq. 6), m⁻⁴: computed once per
-    /// pair in the vectorised kernel loop, not in the force pass.
-    pub(super) pair_repulsion: Vec<Real>,
+    /// The pair passes' bands of whole cell rows, with their arrays and neighbour lists.
+    pub(super) bands: super::passes::Bands,
     /// The active robots in index order (the slot order of `NeighborSearch::AllPairs`).
     pub(super) active: Vec<u32>,
     /// The slot of each robot, in robot order (`u32::MAX` if inactive).
@@ -73,17 +49,14 @@ pub(super) struct Scratch {
     pub(super) point_x: Vec<Real>,
     /// y of each collision point, m (see `point_x`).
     pub(super) point_y: Vec<Real>,
-    /// ‖q_ref − q_i‖ of each slot, m (`SphController::goal_distance` in slot order).
+    /// ‖q_ref − q_i‖ of each slot, m (`SphController::goal_distance` in slot order; gathered by
+    /// the point-side obstacle pass only).
     pub(super) goal_distance: Vec<Real>,
     /// x of each slot's f_obs sum (eq. 13) before the gain K_obs, m⁻³, from the point-side
     /// pass (`SphController::obstacle_pass`).
     pub(super) obstacle_x: Vec<Real>,
     /// y of each slot's f_obs sum before K_obs (see `obstacle_x`).
     pub(super) obstacle_y: Vec<Real>,
-    /// The parallel step's pair lists, one per chunk of cell rows (they stand in for
-    /// `pair_start` … `pair_repulsion`).
-    #[cfg(feature = "parallel")]
-    pub(super) chunks: Vec<super::parallel::PairChunk>,
     /// The parallel step's candidate ranges of each collision point in the robots' grid.
     #[cfg(feature = "parallel")]
     pub(super) point_ranges: Vec<[(u32, u32); 3]>,

@@ -6,10 +6,9 @@ use crate::detector::{self, DetectorCommand, DetectorState};
 use crate::isa::Level;
 use crate::math::{Real, Vector, clamp_norm, sqrt};
 
-use super::controller::{ForceTerms, SphController};
+use super::controller::{ForceTerms, PrevTerms, SphController};
 use super::options::{Damping, NeighborSearch};
 use super::params::CirculationParams;
-use super::scratch::{POS_X, POS_Y, VEL_X, VEL_Y};
 
 /// `hits` flag: the tracking-gap detector (eq. 12) fired.
 const HIT_COLLISION: u8 = 1;
@@ -62,7 +61,7 @@ impl RobotDetect<'_> {
         active: bool,
         q: Vector,
         d_goal: Real,
-        last: &ForceTerms,
+        last: &PrevTerms,
         free_radius: Real,
     ) {
         if active {
@@ -93,13 +92,13 @@ impl SphController {
     fn step_passes<L: Level>(&mut self, obs: &Observation<'_>, out: &mut [Command], level: L) {
         self.observe(obs);
         let count = self.sort_into_slots(obs);
-        self.pass_density(count, level);
+        // The pair passes read the routing field (`no_cohesion_when_routed`) and nothing the
+        // detections, the clearing or the field read of theirs.
         self.record_detections(obs);
         self.clear_covered(obs);
         self.refresh_points();
         self.refresh_route(obs);
-        self.pass_stress(count);
-        self.pass_force(count);
+        self.pair_passes(count, level);
         let point_side = self.point_side();
         if point_side {
             self.obstacle_pass(count);
@@ -143,12 +142,12 @@ impl SphController {
                 observed: &mut self.observed_velocity[i],
                 hits: &mut self.hits[i],
             };
-            r.update(&p, obs.is_active(i), self.centres[i], self.goal_distance[i], &self.terms[i], free);
+            r.update(&p, obs.is_active(i), self.centres[i], self.goal_distance[i], &self.prev[i], free);
         }
         if let Some(c) = p.circulation {
             for i in 0..n {
                 let to_goal = obs.targets.get(i) - self.centres[i];
-                engage(&c, &mut self.circulation[i], self.terms[i].obstacle, to_goal, self.hits[i] != 0);
+                engage(&c, &mut self.circulation[i], self.prev[i].obstacle, to_goal, self.hits[i] != 0);
             }
         }
     }
@@ -179,20 +178,11 @@ impl SphController {
         let order = if p.search == NeighborSearch::Grid { self.grid.order() } else { &s.active };
         let count = order.len();
         // Gathers into cell order, one array at a time (each loop is a plain indexed copy).
-        let (q, vel, d_goal) = (&self.centres, &self.velocity, &self.goal_distance);
+        let q = &self.centres;
         s.pos_x.clear();
         s.pos_x.extend(order.iter().map(|&i| q[i as usize].x));
         s.pos_y.clear();
         s.pos_y.extend(order.iter().map(|&i| q[i as usize].y));
-        s.goal_distance.clear();
-        s.goal_distance.extend(order.iter().map(|&i| d_goal[i as usize]));
-        s.slots.clear();
-        s.slots.extend(order.iter().map(|&i| {
-            let (q, v) = (q[i as usize], vel[i as usize]);
-            let mut r = [0.0; 8];
-            (r[POS_X], r[POS_Y], r[VEL_X], r[VEL_Y]) = (q.x, q.y, v.x, v.y);
-            r
-        }));
         if count < n {
             // Inactive robots have no slot; with every robot active the loop below writes all.
             s.slot_of.iter_mut().for_each(|x| *x = u32::MAX);
@@ -310,13 +300,13 @@ impl SphController {
     #[inline(always)]
     pub(super) fn integrate(&mut self, obs: &Observation<'_>, out: &mut [Command], point_side: bool) {
         for i in 0..self.n {
-            match self.robot_update(obs, i, self.velocity[i], point_side) {
-                Some((v, terms)) => {
-                    self.velocity[i] = v;
-                    self.terms[i] = terms;
-                }
-                // Inactive: `observe` zeroed its velocity, so it is commanded to stand still.
-                None => self.terms[i] = ForceTerms::default(),
+            // Inactive (`None`): `observe` zeroed its velocity, so it is commanded to stand still.
+            let (v, terms) = self.robot_update(obs, i, self.velocity[i], point_side).unzip();
+            self.velocity[i] = v.unwrap_or(self.velocity[i]);
+            let terms = terms.unwrap_or_default();
+            self.prev[i] = PrevTerms::from(&terms);
+            if let Some(t) = self.terms.get_mut(i) {
+                *t = terms;
             }
         }
         self.convert(out);
@@ -363,12 +353,12 @@ impl SphController {
             }
             None => (q, 1.0, 1.0),
         };
+        let (density, pressure, f) = self.scratch.bands.result(a);
         let terms = ForceTerms {
-            density: self.scratch.density[a],
-            pressure: self.scratch.pressure[a],
-            sph: Vector::new(self.scratch.sph_rep_force[a][0], self.scratch.sph_rep_force[a][1]) * swarm,
-            repulsion: Vector::new(self.scratch.sph_rep_force[a][2], self.scratch.sph_rep_force[a][3])
-                * (p.k_rep * swarm),
+            density,
+            pressure,
+            sph: Vector::new(f[0], f[1]) * swarm,
+            repulsion: Vector::new(f[2], f[3]) * (p.k_rep * swarm),
             position: self.pull(obs, i, target, reference) * p.k_p - damped * p.k_d,
             obstacle: if point_side {
                 self.obstacle_gain(self.scratch.obstacle_x[a], self.scratch.obstacle_y[a])

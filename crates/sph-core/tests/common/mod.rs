@@ -90,11 +90,12 @@ pub fn forces(
 ) -> Vec<ForceTerms> {
     let n = pos.len();
     let mut c = SphController::new(params, n).unwrap();
+    c.record_force_terms(true);
     c.set_velocities(vel).unwrap();
     let robots = obs_at(pos, head);
     let mut out = vec![Command::default(); n];
     c.step(&Observation::new(&robots, Targets::Single(goal)), &mut out).unwrap();
-    c.force_terms().to_vec()
+    c.force_terms().expect("force terms are recorded").to_vec()
 }
 
 /// The largest ‖f_sph + f_rep‖ of a step (m/s², at least 1e-6): the scale of a tolerance.
