@@ -57,7 +57,7 @@ impl SphController {
         self.record_detections(obs);
         self.clear_covered(obs);
         self.refresh_points();
-        self.refresh_route(obs);
+        self.refresh_route_par(obs);
         self.pair_passes_par(count);
         let point_side = self.point_side();
         if point_side {
@@ -136,6 +136,30 @@ impl SphController {
             .with_min_len(ROBOTS_PER_TASK)
             .for_each(|(i, x)| *x = grid.slot_of_point(i));
         order.len()
+    }
+
+    /// `refresh_route` with the robots steered in parallel: first the straight-way sight of
+    /// every robot's cell not yet known (each cell once, in parallel), then each robot's
+    /// steering, which only reads the field.
+    fn refresh_route_par(&mut self, obs: &Observation<'_>) {
+        let Some(rp) = self.update_route(obs) else { return };
+        let (route, centres) = (&self.route, &self.centres);
+        let mut unknown: Vec<usize> = (0..self.n)
+            .filter(|&i| obs.is_active(i))
+            .filter_map(|i| route.unknown_sight(centres[i]))
+            .collect();
+        unknown.sort_unstable();
+        unknown.dedup();
+        let sights: Vec<bool> = unknown.par_iter().with_min_len(64).map(|&at| route.sight_of(at)).collect();
+        for (&at, &c) in unknown.iter().zip(&sights) {
+            self.route.set_sight(at, c);
+        }
+        let route = &self.route;
+        (0..self.n)
+            .into_par_iter()
+            .with_min_len(ROBOTS_PER_TASK / 4)
+            .map(|i| if obs.is_active(i) { route.steer_seen(&rp, centres[i]) } else { None })
+            .collect_into_vec(&mut self.routes);
     }
 
     /// The pair passes in bands of whole cell rows, about `count / (threads × BANDS_PER_THREAD)`

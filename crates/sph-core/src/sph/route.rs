@@ -516,20 +516,51 @@ impl RouteMap {
     /// The unit direction robot at `q` should be pulled in and its travel distance to the goal,
     /// m; `None` where the straight pull is as short (or the field says nothing).
     pub(super) fn steer(&mut self, p: &RouteParams, q: Vector) -> Option<Steer> {
+        if let Some(at) = self.unknown_sight(q) {
+            self.learn_sight(at);
+        }
+        self.steer_seen(p, q)
+    }
+
+    /// The cell of `q` if whether its straight way to the goal is clear is not known yet.
+    pub(super) fn unknown_sight(&self, q: Vector) -> Option<usize> {
+        if !self.any_blocked {
+            return None;
+        }
+        let (i, j) = self.cell_of(q)?;
+        self.flat(i, j).filter(|&at| self.los[at] == LOS_UNKNOWN)
+    }
+
+    /// Whether the straight way from cell `at` to the goal is clear (the long run of cells
+    /// that `steer` tests once per cell and build).
+    pub(super) fn sight_of(&self, at: usize) -> bool {
+        let (i, j) = ((at % self.nx) as i32, (at / self.nx) as i32);
+        self.clear_line(i, j, self.goal_cell.0, self.goal_cell.1)
+    }
+
+    /// Record [`RouteMap::sight_of`] for cell `at`.
+    pub(super) fn learn_sight(&mut self, at: usize) {
+        let c = self.sight_of(at);
+        self.set_sight(at, c);
+    }
+
+    /// Record that the straight way from cell `at` is `clear` or not.
+    pub(super) fn set_sight(&mut self, at: usize, clear: bool) {
+        self.los[at] = if clear { LOS_CLEAR } else { LOS_BLOCKED };
+    }
+
+    /// [`RouteMap::steer`] once the robot's cell's sight is known (an unknown one is tested here
+    /// and not recorded): reads the field only, so robots may be steered in parallel.
+    pub(super) fn steer_seen(&self, p: &RouteParams, q: Vector) -> Option<Steer> {
         if !self.any_blocked {
             return None;
         }
         let (i, j) = self.cell_of(q)?;
         let mut at = self.flat(i, j)?;
-        // Whether the straight way from this cell is clear, computed once per cell and build.
         let clear = match self.los[at] {
             LOS_CLEAR => true,
             LOS_BLOCKED => false,
-            _ => {
-                let c = self.clear_line(i, j, self.goal_cell.0, self.goal_cell.1);
-                self.los[at] = if c { LOS_CLEAR } else { LOS_BLOCKED };
-                c
-            }
+            _ => self.sight_of(at),
         };
         if clear {
             return None;

@@ -423,11 +423,21 @@ impl SphController {
     /// Rebuild the routing field ([`super::RouteParams`]) when it is due; one goal only.
     #[inline(always)]
     pub(super) fn refresh_route(&mut self, obs: &Observation<'_>) {
+        let Some(rp) = self.update_route(obs) else { return };
+        for i in 0..self.n {
+            let st = if obs.is_active(i) { self.route.steer(&rp, self.centres[i]) } else { None };
+            self.routes.push(st);
+        }
+    }
+
+    /// The part of [`Self::refresh_route`] before the robots are steered: the parameters if
+    /// they are to be (the field has a drawn cell), with `routes` cleared.
+    pub(super) fn update_route(&mut self, obs: &Observation<'_>) -> Option<super::RouteParams> {
         self.sectors = 0;
         self.routes.clear();
-        let (Some(rp), Targets::Single(goal)) = (&self.params.route, &obs.targets) else { return };
+        let (Some(rp), Targets::Single(goal)) = (&self.params.route, &obs.targets) else { return None };
         if !rp.enabled {
-            return;
+            return None;
         }
         self.sectors = rp.sectors;
         let clearing = self.params.detector.clearing.is_some();
@@ -447,13 +457,7 @@ impl SphController {
             robots,
         );
         let rp = *rp;
-        if !self.route.any_blocked() {
-            return;
-        }
-        for i in 0..self.n {
-            let st = if obs.is_active(i) { self.route.steer(&rp, self.centres[i]) } else { None };
-            self.routes.push(st);
-        }
+        self.route.any_blocked().then_some(rp)
     }
 
     /// The conversion (eq. 15) of every robot's velocity state, in a loop of its own: it
