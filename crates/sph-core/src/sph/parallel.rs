@@ -17,7 +17,7 @@ use crate::math::{Real, Vector, sqrt};
 use super::controller::{PrevTerms, SphController};
 use super::obstacle::{LANES, point_acts, point_factor};
 use super::options::NeighborSearch;
-use super::passes::{BandJob, PassInput, Rows};
+use super::passes::BandJob;
 use super::step::{RobotDetect, convert_one, engage};
 
 /// Fewest robots for which the step runs in parallel: below, spreading costs more than it
@@ -166,22 +166,12 @@ impl SphController {
     /// slots each, several at once.
     fn pair_passes_par(&mut self, count: usize) {
         let isa = self.isa;
-        let s = &mut self.scratch;
-        let rows = Rows::Grid(&self.grid);
+        let mut bands = core::mem::take(&mut self.scratch.bands);
+        let inp = self.pass_input(count);
         let target = count.div_ceil(rayon::current_num_threads() * BANDS_PER_THREAD).max(MIN_BAND);
-        s.bands.plan(rows, target);
-        let inp = PassInput {
-            rows,
-            order: self.grid.order(),
-            centres: &self.centres,
-            velocity: &self.velocity,
-            routes: &self.routes,
-            px: &s.pos_x,
-            py: &s.pos_y,
-            params: &self.params,
-            kernel: self.kernel,
-        };
-        s.bands.bands_mut().par_iter_mut().for_each(|band| isa.run(BandJob { inp: &inp, band }));
+        bands.plan(inp.rows, target);
+        bands.bands_mut().par_iter_mut().for_each(|band| isa.run(BandJob { inp: &inp, band }));
+        self.scratch.bands = bands;
     }
 
     /// `obstacle_pass` per band: each band applies every point, in the points' order, to

@@ -504,33 +504,36 @@ impl Job for BandJob<'_, '_> {
 }
 
 impl SphController {
-    /// The three pair passes over the `count` sorted slots in one band (the serial step).
-    #[inline(always)]
-    pub(super) fn pair_passes<L: Level>(&mut self, count: usize, level: L) {
-        let s = &mut self.scratch;
-        let rows = match self.params.search {
-            super::options::NeighborSearch::Grid => Rows::Grid(&self.grid),
-            super::options::NeighborSearch::AllPairs => Rows::All(count),
+    /// What every band of this step reads, for `count` sorted slots.
+    pub(super) fn pass_input(&self, count: usize) -> PassInput<'_> {
+        let (rows, order) = match self.params.search {
+            super::options::NeighborSearch::Grid => (Rows::Grid(&self.grid), self.grid.order()),
+            super::options::NeighborSearch::AllPairs => (Rows::All(count), &self.scratch.active[..]),
         };
-        let order = match self.params.search {
-            super::options::NeighborSearch::Grid => self.grid.order(),
-            super::options::NeighborSearch::AllPairs => &s.active,
-        };
-        s.bands.plan(rows, usize::MAX);
-        let inp = PassInput {
+        PassInput {
             rows,
             order,
             centres: &self.centres,
             velocity: &self.velocity,
             routes: &self.routes,
-            px: &s.pos_x,
-            py: &s.pos_y,
+            px: &self.scratch.pos_x,
+            py: &self.scratch.pos_y,
             params: &self.params,
             kernel: self.kernel,
-        };
-        for band in s.bands.bands_mut() {
+        }
+    }
+
+    /// The three pair passes over the `count` sorted slots in one band (the serial step).
+    #[inline(always)]
+    pub(super) fn pair_passes<L: Level>(&mut self, count: usize, level: L) {
+        // Taken out for the step (no allocation), so that the bands' input can borrow the rest.
+        let mut bands = core::mem::take(&mut self.scratch.bands);
+        let inp = self.pass_input(count);
+        bands.plan(inp.rows, usize::MAX);
+        for band in bands.bands_mut() {
             band.run(&inp, level);
         }
+        self.scratch.bands = bands;
     }
 }
 
