@@ -34,8 +34,9 @@ use super::scratch::{MASS_OVER_DENSITY, POS_X, POS_Y, STRESS_XX, STRESS_XY, STRE
 /// the row before, which needs that row's velocity gradient from the row before it, which
 /// needs the density of the row before that.
 const HALO_BEFORE: usize = 3;
-/// Rows after a band's own whose positions it reads: its last row's forces need the stress
-/// of the next row, which needs the density of the row after it.
+/// Rows after a band's own whose pairs it lists: its last row's forces need the stress of the
+/// next row, which needs the density of the row after that (and the positions of one row
+/// more, which its pairs reach).
 const HALO_AFTER: usize = 2;
 
 impl SphController {
@@ -467,20 +468,9 @@ impl Bands {
     /// The results of slot `a` ([`Band::result`]).
     #[inline(always)]
     pub(super) fn result(&self, a: usize) -> (Real, Real, [Real; 4]) {
+        // The bands cut the slots into consecutive ranges: the first that ends after `a`.
         let bands = &self.bands[..self.used];
-        let b = match bands.binary_search_by(|b| {
-            if b.hi <= a {
-                core::cmp::Ordering::Less
-            } else if b.lo > a {
-                core::cmp::Ordering::Greater
-            } else {
-                core::cmp::Ordering::Equal
-            }
-        }) {
-            Ok(b) => b,
-            Err(b) => b.min(bands.len() - 1),
-        };
-        bands[b].result(a)
+        bands[bands.partition_point(|b| b.hi <= a)].result(a)
     }
 }
 
