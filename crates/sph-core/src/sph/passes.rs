@@ -63,15 +63,12 @@ impl SphController {
     }
 }
 
-/// With routing and `no_cohesion_when_routed` ([`super::RouteParams`]): whether a robot the
-/// field steers with `route` is routed (its straight way to the goal is blocked), so that it
-/// gets no negative pressure.
+/// With `no_cohesion_when_routed` on ([`super::RouteParams`]): whether a robot the field
+/// steers with `route` is routed (its straight way to the goal is blocked), so that it gets no
+/// negative pressure.
 #[inline(always)]
-fn no_cohesion(p: &SphParams, route: Option<Steer>) -> bool {
-    match (p.route, route) {
-        (Some(rp), Some(st)) => rp.no_cohesion_when_routed && st.travel > rp.cohesion_detour * st.straight,
-        _ => false,
-    }
+fn no_cohesion(rp: &super::RouteParams, route: Option<Steer>) -> bool {
+    route.is_some_and(|st| st.travel > rp.cohesion_detour * st.straight)
 }
 
 /// The slots of the pair passes in rows: the grid's cell rows, or one row of every slot (the
@@ -348,10 +345,11 @@ impl Band {
         let (mu, f) = (p.viscosity, p.options.stress.factor());
         let (lo, hi) = self.local(inp, r);
         SphController::pressures(p, &self.density[lo..hi], &mut self.pressure[lo..hi]);
-        if !inp.routes.is_empty() {
+        // The rule's parameters once a row, and the per-slot test only where robots are routed.
+        if let Some(rp) = p.route.filter(|r| r.no_cohesion_when_routed && !inp.routes.is_empty()) {
             for a in lo..hi {
                 let i = inp.order[self.base + a] as usize;
-                if no_cohesion(p, inp.routes.get(i).copied().flatten()) {
+                if no_cohesion(&rp, inp.routes.get(i).copied().flatten()) {
                     self.pressure[a] = self.pressure[a].max(0.0);
                 }
             }
