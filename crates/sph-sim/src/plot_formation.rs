@@ -1,7 +1,8 @@
 //! The Fig. 4-style plot of a formation trial: [`trajectories_svg`] (obstacles, start area,
 //! trajectories, final positions, inferred points) with the targets drawn (reachable: green
-//! rings of the tolerance's radius; unreachable: grey crosses) and the evaluator's matched
-//! pairs (a line from each reachable target to its robot's final position).
+//! rings of the tolerance's radius; unreachable: grey crosses), the targets the blocked-target
+//! rule moved (a dashed grey line from the shape's place to a grey square) and the evaluator's
+//! matched pairs (a line from each reachable target to its robot's final position).
 
 use std::fmt::Write as _;
 
@@ -81,6 +82,25 @@ pub fn formation_svg(
                 cy + d,
                 cx + d,
                 cy - d
+            );
+        }
+    }
+    if let Some(fr) = &record.formation {
+        for m in &fr.relocated_targets {
+            let (cx, cy, d) = (x(m.to[0]), y(m.to[1]), 4.0);
+            let _ = writeln!(
+                o,
+                r#"<line x1="{:.2}" y1="{:.2}" x2="{cx:.2}" y2="{cy:.2}" stroke="{GREY}" stroke-width="1" stroke-dasharray="3,2"/>"#,
+                x(m.from[0]),
+                y(m.from[1]),
+            );
+            let _ = writeln!(
+                o,
+                r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="none" stroke="{GREY}" stroke-width="1.5"/>"#,
+                cx - d,
+                cy - d,
+                2.0 * d,
+                2.0 * d
             );
         }
     }

@@ -39,6 +39,7 @@ fn formation_errors_name_the_file_and_the_key() {
         (good.replace(r#""hungarian""#, r#""greedy""#), "formation.assignment"),
         (good.replace("[formation]", "[formation]\ntolerance = -0.01"), "formation.tolerance"),
         (good.replace("[formation]", "[formation]\nsuccess_fraction = 1.5"), "formation.success_fraction"),
+        (good.replace("[formation]", "[formation]\nblocked_targets = \"drop\""), "formation.blocked_targets"),
         (good.replace(r#"type = "polygon""#, r#"type = "text""#), "formation.shape"),
         (good.replace(r#"type = "polygon""#, r#"type = "points""#), "formation.shape.points"),
         (good.replace("[0.84, 0.6]", "[0.84, 1.6]"), "formation.shape.points"),
@@ -90,19 +91,19 @@ fn hungarian_assignment_is_the_optimal_one_and_fixed_keeps_index_order() {
     // Robots sitting on the targets in reverse order get exactly those targets.
     let obs: Vec<_> =
         pts.iter().rev().map(|p| sph_core::controller::RobotObservation::new(*p, 0.0)).collect();
-    assert!(f.update_assignment(0, &obs).unwrap());
+    assert!(f.update_assignment(0, &obs, &[]).unwrap());
     assert_eq!(f.assignment(), &[5, 4, 3, 2, 1, 0]);
-    assert!(!f.update_assignment(10, &obs).unwrap(), "hungarian solves once");
+    assert!(!f.update_assignment(10, &obs, &[]).unwrap(), "hungarian solves once");
     let s = Scenario::from_toml_str(&free_field(6, "fixed"), "f.toml").unwrap();
     let mut f = FormationRun::new(&s).unwrap();
-    assert!(!f.update_assignment(0, &obs).unwrap());
+    assert!(!f.update_assignment(0, &obs, &[]).unwrap());
     assert_eq!(f.assignment(), &[0, 1, 2, 3, 4, 5]);
     let s = Scenario::from_toml_str(&free_field(6, "dynamic"), "d.toml").unwrap();
     let mut f = FormationRun::new(&s).unwrap();
     assert!(
-        f.update_assignment(0, &obs).unwrap()
-            && !f.update_assignment(5, &obs).unwrap()
-            && f.update_assignment(10, &obs).unwrap()
+        f.update_assignment(0, &obs, &[]).unwrap()
+            && !f.update_assignment(5, &obs, &[]).unwrap()
+            && f.update_assignment(10, &obs, &[]).unwrap()
     );
     assert_eq!(f.assignment(), &[5, 4, 3, 2, 1, 0]);
     // Hysteresis: robots 0 and 1 swap places. Swapping their targets too shortens the mean
@@ -116,7 +117,7 @@ fn hungarian_assignment_is_the_optimal_one_and_fixed_keeps_index_order() {
     let d2 = (pts[5] - pts[4]).norm_squared() as f64;
     let gain = 2.0 * 2.0 * d2 / 6.0;
     assert!(gain > sph_sim::formation::REASSIGN_MARGIN, "the free field's spacing gives {gain}");
-    assert!(f.update_assignment(20, &swapped(&obs)).unwrap());
+    assert!(f.update_assignment(20, &swapped(&obs), &[]).unwrap());
     assert_eq!(f.assignment(), &[4, 5, 3, 2, 1, 0], "a gain of {gain} m² per robot is taken");
     // Robots 0 and 1 both near the midpoint of their two targets, each 1 mm past it towards
     // the other's: the swap is better, by 4·D·1 mm / 6 per robot (D the targets' distance),
@@ -129,7 +130,7 @@ fn hungarian_assignment_is_the_optimal_one_and_fixed_keeps_index_order() {
     let gain = 4.0 * (tb - ta).norm() as f64 * 0.001 / 6.0;
     assert!(gain > 0.0 && gain < sph_sim::formation::REASSIGN_MARGIN);
     let before = f.assignment().to_vec();
-    assert!(f.update_assignment(40, &near).unwrap());
+    assert!(f.update_assignment(40, &near, &[]).unwrap());
     assert_eq!(f.assignment(), &before[..], "a gain of {gain} m² per robot is not taken");
 }
 
@@ -148,6 +149,38 @@ fn free_space_formation_converges() {
     let occupancy = recs.iter().map(|r| r.formation.as_ref().unwrap().occupancy).sum::<f64>() / 10.0;
     assert!(ok >= 9, "{ok}/10 succeeded");
     assert!(occupancy >= 0.95, "mean occupancy {occupancy}");
+}
+
+/// The blocked-target rule on the box square (five targets inside the box) and behind the
+/// pocket (every target reachable): it moves box targets only, and none behind the pocket.
+#[test]
+fn blocked_targets_are_the_unreachable_ones() {
+    let boxed = Scenario::builtin("formation_square_blocked").unwrap();
+    let truth = FormationTargets::new(&boxed, boxed.formation.as_ref().unwrap(), "box").unwrap();
+    let mut moved = 0;
+    for seed in 0..3 {
+        let f = run(&boxed, ControllerKind::SphObs, seed).formation.unwrap();
+        for m in &f.relocated_targets {
+            assert!(!truth.reachable[m.target], "seed {seed}: moved reachable target {m:?}");
+            assert!(
+                m.to[0] < 0.75 - 0.02 || m.to[1] > 0.62 + 0.02 || m.to[1] < 0.26 - 0.02,
+                "{m:?} is in the box"
+            );
+        }
+        moved += f.relocated_targets.len();
+    }
+    assert!(moved >= 5, "{moved} box targets moved over three trials");
+    let pocket = Scenario::builtin("formation_square_pocket").unwrap();
+    for seed in 0..2 {
+        let f = run(&pocket, ControllerKind::SphObs, seed).formation.unwrap();
+        assert!(f.relocated_targets.is_empty(), "seed {seed}: {:?}", f.relocated_targets);
+    }
+    // `keep` switches the rule off.
+    let mut kept = boxed.clone();
+    if let Some(f) = kept.formation.as_mut() {
+        f.blocked_targets = sph_sim::scenario::BlockedTargets::Keep;
+    }
+    assert!(run(&kept, ControllerKind::SphObs, 0).formation.unwrap().relocated_targets.is_empty());
 }
 
 #[test]

@@ -36,6 +36,24 @@ pub struct FormationRecord {
     pub hausdorff_m: f64,
     /// Robots that were stuck ([`STUCK_AFTER_S`]) at some time of the trial.
     pub stuck_robots: usize,
+    /// The targets the assignment moved because the swarm found them blocked
+    /// ([`super::blocked`]), in order; the figures above still judge the shape's own targets.
+    #[serde(default)]
+    pub relocated_targets: Vec<RelocatedTarget>,
+}
+
+/// A target moved by the blocked-target rule, as recorded ([`super::blocked::Relocation`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RelocatedTarget {
+    /// The target's index in the shape's sample order.
+    pub target: usize,
+    /// Where the shape put it, m.
+    pub from: [Real; 2],
+    /// Where it went, m.
+    pub to: [Real; 2],
+    /// The control cycle of the move.
+    pub cycle: u64,
 }
 
 /// The formation columns of a [`TableRow`](crate::TableRow): means over its trials.
@@ -53,6 +71,9 @@ pub struct FormationSummary {
     pub mean_stuck_robots: f64,
     /// Unreachable targets of the field (the largest count of any trial).
     pub unreachable_targets: usize,
+    /// Mean number of targets the blocked-target rule moved.
+    #[serde(default)]
+    pub mean_relocated_targets: f64,
 }
 
 impl FormationSummary {
@@ -72,6 +93,7 @@ impl FormationSummary {
             mean_hausdorff_m: mean(&|r| r.hausdorff_m),
             mean_stuck_robots: mean(&|r| r.stuck_robots as f64),
             unreachable_targets: recs.iter().map(|r| r.unreachable_targets).max().unwrap_or(0),
+            mean_relocated_targets: mean(&|r| r.relocated_targets.len() as f64),
         })
     }
 }
@@ -205,6 +227,7 @@ impl Evaluator {
             matched_error_max_m: errors.iter().copied().fold(0.0, f64::max),
             hausdorff_m: hausdorff,
             stuck_robots: self.stuck.iter().filter(|s| **s).count(),
+            relocated_targets: Vec::new(),
         }
     }
 }

@@ -25,13 +25,15 @@ use sph_core::math::{Real, Vector};
 
 use crate::convert::{na_from_array, vec_from_array};
 use crate::error::SimError;
-use crate::scenario::{Assignment, Formation, ROBOT_RADIUS, Scenario};
+use crate::scenario::{Assignment, BlockedTargets, Formation, ROBOT_RADIUS, Scenario};
+use blocked::{BlockedRule, Relocation};
 
 pub mod assign;
+pub mod blocked;
 mod metrics;
 mod shape;
 
-pub use metrics::{Evaluator, FormationRecord, FormationSummary, STUCK_AFTER_S};
+pub use metrics::{Evaluator, FormationRecord, FormationSummary, RelocatedTarget, STUCK_AFTER_S};
 pub use shape::{inside_polygon, sample};
 
 /// Most robots of a formation scenario: the assignment's cost matrix has `n²` entries (8 B
@@ -160,6 +162,8 @@ pub struct FormationRun {
     assignment: Vec<usize>,
     /// Robot `i`'s target, m (what the controller is handed).
     assigned: Vec<Vector>,
+    /// The blocked-target rule (`None` for `blocked_targets = "keep"`).
+    blocked: Option<BlockedRule>,
     evaluator: Evaluator,
 }
 
@@ -176,7 +180,14 @@ impl FormationRun {
         let targets = FormationTargets::new(scenario, f, &scenario.name)?;
         let points: Vec<Vector> = targets.targets.iter().map(|&t| na_from_array(t)).collect();
         let n = points.len();
+        let blocked = match f.blocked_targets {
+            BlockedTargets::Relocate => {
+                Some(BlockedRule::new(&points, (scenario.field.width, scenario.field.height), f.tolerance))
+            }
+            BlockedTargets::Keep => None,
+        };
         Ok(FormationRun {
+            blocked,
             evaluator: Evaluator::new(
                 &targets,
                 f.tolerance,
@@ -194,7 +205,9 @@ impl FormationRun {
     /// Assign from the measured body centres of `observed` at control cycle `cycle`: at cycle 0
     /// for `hungarian` and `dynamic` (`fixed` keeps index order), and every
     /// [`REASSIGN_EVERY`] cycles after that for `dynamic`, which keeps its current matching
-    /// unless the new one is better by [`REASSIGN_MARGIN`]. Returns whether it solved.
+    /// unless the new one is better by [`REASSIGN_MARGIN`]. At each of those cycles, in every
+    /// mode, the [blocked-target rule](blocked) first moves the targets that the controller's
+    /// collision `points` (m) show to be out of reach. Returns whether it solved.
     ///
     /// # Errors
     /// [`AssignError`](assign::AssignError) for a non-finite measured position; the previous
@@ -203,9 +216,10 @@ impl FormationRun {
         &mut self,
         cycle: u64,
         observed: &[RobotObservation],
+        points: &[Vector],
     ) -> Result<bool, assign::AssignError> {
         let at: Vec<Vector> = observed.iter().map(|o| o.position).collect();
-        self.update_assignment_at(cycle, &at)
+        self.update_assignment_at(cycle, &at, points)
     }
 
     /// [`FormationRun::update_assignment`] from measured body centres `positions`, m.
@@ -216,13 +230,26 @@ impl FormationRun {
         &mut self,
         cycle: u64,
         positions: &[Vector],
+        points: &[Vector],
     ) -> Result<bool, assign::AssignError> {
+        if let Some(rule) = self.blocked.as_mut() {
+            rule.visit(positions);
+        }
+        if !cycle.is_multiple_of(REASSIGN_EVERY) || positions.len() != self.points.len() {
+            return Ok(false);
+        }
+        let mut moved = 0;
+        if let Some(rule) = self.blocked.as_mut()
+            && positions.iter().all(|p| p.x.is_finite() && p.y.is_finite())
+        {
+            moved = rule.apply(cycle, positions, &self.assignment, &mut self.points, points);
+        }
         let due = match self.mode {
             Assignment::Fixed => false,
             Assignment::Hungarian => cycle == 0,
-            Assignment::Dynamic => cycle.is_multiple_of(REASSIGN_EVERY),
+            Assignment::Dynamic => true,
         };
-        if due && positions.len() == self.points.len() {
+        if due {
             let next = assign::assign(positions, &self.points)?;
             let cost = |a: &[usize]| -> f64 {
                 positions.iter().zip(a).map(|(p, &j)| (p - self.points[j]).norm_squared() as f64).sum()
@@ -230,11 +257,19 @@ impl FormationRun {
             if cycle == 0 || cost(&self.assignment) - cost(&next) > REASSIGN_MARGIN * positions.len() as f64 {
                 self.assignment = next;
             }
+        }
+        if due || moved > 0 {
             for (a, &j) in self.assigned.iter_mut().zip(&self.assignment) {
                 *a = self.points[j];
             }
         }
         Ok(due)
+    }
+
+    /// The targets the blocked-target rule has moved so far, in order (empty for
+    /// `blocked_targets = "keep"`).
+    pub fn relocations(&self) -> &[Relocation] {
+        self.blocked.as_ref().map_or(&[], |b| b.moved())
     }
 
     /// Each robot's target, m, in robot order.
@@ -266,6 +301,16 @@ impl FormationRun {
 
     /// The record of the trial with final true body centres `positions`.
     pub fn record(&self, positions: &[Vector]) -> FormationRecord {
-        self.evaluator.record(positions)
+        let relocated_targets = self
+            .relocations()
+            .iter()
+            .map(|m| RelocatedTarget {
+                target: m.target,
+                from: [m.from.x, m.from.y],
+                to: [m.to.x, m.to.y],
+                cycle: m.cycle,
+            })
+            .collect();
+        FormationRecord { relocated_targets, ..self.evaluator.record(positions) }
     }
 }

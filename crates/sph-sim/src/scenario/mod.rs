@@ -64,9 +64,11 @@
 //! h = 0.25
 //!
 //! [formation]                        # optional: form a shape (docs/formation.md)
-//! assignment = "hungarian"           #   "hungarian" (default), "fixed" or "dynamic"
+//! assignment = "dynamic"             #   "dynamic" (default), "hungarian" or "fixed"
 //! tolerance = 0.0225                 #   m, occupied within this; default the robot radius
 //! success_fraction = 0.95            #   of the reachable targets; default 0.95
+//! blocked_targets = "relocate"       #   "relocate" (default) or "keep": a target the swarm
+//!                                    #   finds blocked moves to a free place
 //! [formation.shape]                  #   one of:
 //! type = "polygon"                   #   a filled simple polygon, hexagonal lattice
 //! points = [[0.6, 0.3], [0.8, 0.3], [0.8, 0.6], [0.6, 0.6]]
@@ -110,8 +112,8 @@ mod validate;
 pub use builtins::{BUILTIN_NAMES, FORMATION_FIELDS, LARGE_NAMES, TABLE_I_FIELDS};
 pub use overrides::merge_overrides;
 pub use schema::{
-    Assignment, Field, Formation, Generated, Goal, Obstacle, PhysicsParams, ROBOT_RADIUS, Robots, Shape,
-    StartArea,
+    Assignment, BlockedTargets, Field, Formation, Generated, Goal, Obstacle, PhysicsParams, ROBOT_RADIUS,
+    Robots, Shape, StartArea,
 };
 pub use validate::{GOAL_PACKING_DENSITY, GOAL_PACKING_SAFETY, GoalCapacity, min_goal_radius};
 

@@ -238,6 +238,10 @@ pub struct Formation {
     /// than `goal.speed_threshold`). Default 0.95.
     #[serde(default = "default_success_fraction")]
     pub success_fraction: Real,
+    /// What the assignment does with a target the swarm finds blocked: a robot held against
+    /// its own recorded contact just short of it. Default `relocate`.
+    #[serde(default)]
+    pub blocked_targets: BlockedTargets,
 }
 
 fn default_tolerance() -> Real {
@@ -304,6 +308,19 @@ pub enum Assignment {
     /// theirs (docs/formation.md measures both).
     #[default]
     Dynamic,
+}
+
+/// What a formation does with a target its robot finds blocked
+/// ([`crate::formation::blocked`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BlockedTargets {
+    /// The default: the target moves to the nearest free place, so the robot given it stops
+    /// pressing against the obstacle and stops standing on the targets of others.
+    #[default]
+    Relocate,
+    /// Every target stays where the shape put it (the behaviour before the rule).
+    Keep,
 }
 
 /// A fixed obstacle.

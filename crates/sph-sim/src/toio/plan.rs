@@ -11,8 +11,8 @@ impl TargetPlan for FormationRun {
         self.assigned()
     }
 
-    fn update(&mut self, cycle: u64, positions: &[Vector]) -> Result<(), String> {
-        self.update_assignment_at(cycle, positions).map(|_| ()).map_err(|e| e.to_string())
+    fn update(&mut self, cycle: u64, positions: &[Vector], points: &[Vector]) -> Result<(), String> {
+        self.update_assignment_at(cycle, positions, points).map(|_| ()).map_err(|e| e.to_string())
     }
 
     fn complete(&mut self, cycle: u64, time_s: f64, period_s: f64, positions: &[Vector]) -> bool {

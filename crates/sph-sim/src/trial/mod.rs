@@ -322,7 +322,7 @@ impl<C: Controller> Trial<C> {
         };
         trial.measure();
         if let Some(f) = trial.formation.as_mut() {
-            f.update_assignment(0, &trial.obs).map_err(|e| {
+            f.update_assignment(0, &trial.obs, &[]).map_err(|e| {
                 SimError::scenario(&scenario.name, "formation", format!("the first assignment failed: {e}"))
             })?;
         }
@@ -423,7 +423,7 @@ impl<C: Controller> Trial<C> {
         }
         // Control.
         if let Some(f) = self.formation.as_mut()
-            && let Err(e) = f.update_assignment(self.cycle, &self.obs)
+            && let Err(e) = f.update_assignment(self.cycle, &self.obs, self.controller.collision_points())
         {
             self.invalid = Some(format!("formation assignment at t = {:.1} s: {e}", self.time()));
             self.outcome = StepOutcome::Invalid;

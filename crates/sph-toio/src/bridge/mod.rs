@@ -99,11 +99,12 @@ pub trait TargetPlan: Send {
     /// Each robot's target, m (one per cube, `targets()[i]` for cube `i`).
     fn targets(&self) -> &[Vector];
 
-    /// Update the targets from the measured positions at plan cycle `cycle`.
+    /// Update the targets from the measured positions at plan cycle `cycle` and the
+    /// controller's collision points so far (m).
     ///
     /// # Errors
     /// A message; the run ends with [`Outcome::TargetError`].
-    fn update(&mut self, cycle: u64, positions: &[Vector]) -> Result<(), String>;
+    fn update(&mut self, cycle: u64, positions: &[Vector], points: &[Vector]) -> Result<(), String>;
 
     /// Measure the shape at plan cycle `cycle` (bridge time `time_s`, period `period_s`):
     /// whether it is complete.

@@ -370,7 +370,8 @@ impl<'a, L: CubeLink, K: BridgeClock> Session<'a, L, K> {
             let all_active = self.active.iter().all(|&a| a);
             let time_s = (self.period * self.cycle as u32).as_secs_f64();
             let complete = plan.complete(k, time_s, self.period.as_secs_f64(), &self.positions);
-            plan.update(k, &self.positions).map_err(Outcome::TargetError)?;
+            plan.update(k, &self.positions, self.controller.collision_points())
+                .map_err(Outcome::TargetError)?;
             return Ok(self.goal.passes(self.cycle, all_active && complete, max_speed));
         }
         Ok(self.goal.passes(self.cycle, all_in, max_speed))
