@@ -104,6 +104,30 @@ fn the_obstacle_term_fades_with_fade_obstacles() {
     assert_eq!(kept, full);
 }
 
+/// Within `obstacle_release` (0.05 m) of its target, f_obs fades further, as d / 0.05 m: at
+/// 0.02 m, 0.04² × 0.4 of its full value; with the release off, 0.04².
+#[test]
+fn the_obstacle_term_is_released_near_the_target() {
+    let robot = [RobotObservation::new(Vector::new(0.3, 0.4), 0.0)];
+    let target = [Vector::new(0.3, 0.42)];
+    let obstacle = |settle: Option<SettleParams>| {
+        let mut c = SphController::new(with(settle), 1).unwrap();
+        c.record_force_terms(true);
+        c.add_collision_point(Vector::new(0.28, 0.4)).unwrap();
+        let mut out = [Command::default()];
+        c.step(&Observation::new(&robot, Targets::PerRobot(&target)), &mut out).unwrap();
+        c.force_terms().expect("force terms are recorded")[0].obstacle
+    };
+    let full = obstacle(None);
+    assert!(full.x > 1e-3, "the point pushes the robot away: {full:?}");
+    let released = obstacle(Some(SettleParams::default()));
+    let w = 0.02 / 0.5;
+    assert!((released - full * (w * w * 0.4)).norm() < 1e-4 * full.norm(), "{released:?} vs {full:?}");
+    let off = obstacle(Some(SettleParams { obstacle_release: 0.0, ..SettleParams::default() }));
+    assert!((off - full * (w * w)).norm() < 1e-4 * full.norm(), "{off:?} vs {full:?}");
+    assert!(SettleParams { obstacle_release: -0.01, ..SettleParams::default() }.validate().is_err());
+}
+
 /// One step from rest 2 cm from the target: the spring alone would give 6 mm/s, below the
 /// toio's dead zone; the slowest approach raises it to `min_speed`, towards the target. Within
 /// `stop_radius`, or with `min_speed = 0`, the state is left as it is.

@@ -70,7 +70,8 @@ impl CirculationParams {
 ///   [`DiffDrive::offset`] ahead of the body, 12.5 mm for a toio: half a robot radius);
 /// - within `fade_radius` R of its target (distance d, from the same reference point), the
 ///   robot's swarm terms f_sph and f_rep are scaled by `d / R`, and with `fade_obstacles` its
-///   obstacle term f_obs by `(d / R)²`;
+///   obstacle term f_obs by `(d / R)²`, and by `d / obstacle_release` more within
+///   `obstacle_release` of the target;
 /// - farther than `stop_radius` from its target, its velocity state is at least `min_speed`
 ///   (the slowest the drive moves at).
 ///
@@ -101,6 +102,14 @@ pub struct SettleParams {
     /// terms, so that a robot whose target lies against an obstacle is not held by its points
     /// on its neighbours' targets. Default true (docs/formation.md, "Settling on the targets").
     pub fade_obstacles: bool,
+    /// Release radius of f_obs, m: within this distance d of its target, a robot's faded
+    /// f_obs is scaled by `d / obstacle_release` more, to zero on the target. Default 0.05 m,
+    /// about a robot diameter (0.045 m): that close, the points holding a robot off are the
+    /// ones recorded at its own target (robots that stood there, the obstacle its target lies
+    /// against), and a robot pressed a few centimetres off a target beside an obstacle stayed
+    /// there (docs/formation.md, "Settling on the targets"). 0 switches it off. Only with
+    /// `fade_obstacles`.
+    pub obstacle_release: Real,
     /// The slowest approach, m/s: farther than `stop_radius` from its target, a robot's
     /// velocity state is raised to at least this speed (its direction kept). Default
     /// [`crate::kinematics::TOIO_DEAD_ZONE_SPEED`] (0.0225 m/s): a toio's wheels do not turn
@@ -118,6 +127,7 @@ impl Default for SettleParams {
             body_reference: true,
             fade_radius: 0.5,
             fade_obstacles: true,
+            obstacle_release: 0.05,
             min_speed: crate::kinematics::TOIO_DEAD_ZONE_SPEED,
             stop_radius: 0.005,
         }
@@ -128,6 +138,7 @@ impl SettleParams {
     /// Reject non-finite or out-of-range values, naming the field.
     pub fn validate(&self) -> Result<(), CoreError> {
         check("settle.fade_radius", self.fade_radius, self.fade_radius >= 0.0, ">= 0 m")?;
+        check("settle.obstacle_release", self.obstacle_release, self.obstacle_release >= 0.0, ">= 0 m")?;
         check("settle.min_speed", self.min_speed, self.min_speed >= 0.0, ">= 0 m/s")?;
         check("settle.stop_radius", self.stop_radius, self.stop_radius >= 0.0, ">= 0 m")
     }
@@ -136,6 +147,19 @@ impl SettleParams {
     #[inline(always)]
     pub fn weight(&self, d: Real) -> Real {
         if d >= self.fade_radius { 1.0 } else { d / self.fade_radius }
+    }
+
+    /// The weight of the obstacle term at distance `d` (m) from the robot's own target:
+    /// `weight(d)²`, times `d / obstacle_release` within the release radius (1 without
+    /// `fade_obstacles`).
+    #[inline(always)]
+    pub fn obstacle_weight(&self, d: Real) -> Real {
+        if !self.fade_obstacles {
+            return 1.0;
+        }
+        let w = self.weight(d);
+        let release = if d >= self.obstacle_release { 1.0 } else { d / self.obstacle_release };
+        w * w * release
     }
 }
 

@@ -344,12 +344,12 @@ impl SphController {
             }
             _ => None,
         };
-        // The weights of the swarm terms and of the obstacle term (f_obs fades as the square of
-        // the swarm terms' weight).
+        // The weights of the swarm terms and of the obstacle term (f_obs fades sooner:
+        // `SettleParams::obstacle_weight`).
         let (reference, swarm, obsw) = match settling {
             Some((s, b, d)) => {
                 let w = s.weight(d);
-                (b, w, if s.fade_obstacles { w * w } else { 1.0 })
+                (b, w, s.obstacle_weight(d))
             }
             None => (q, 1.0, 1.0),
         };
