@@ -4,6 +4,8 @@
 //! - `shape.rs`: sampling ([`sample`]): explicit points, a filled polygon on a hexagonal
 //!   lattice, points evenly along a polyline.
 //! - [`assign`]: the least-squared-distance matching (`lsap`, in an affine gauge).
+//! - [`blocked`]: targets the controller's collision points show to be out of reach, moved to
+//!   the nearest known free place.
 //! - `metrics.rs`: the per-trial metrics ([`FormationRecord`]) and their summary over a batch
 //!   ([`FormationSummary`]).
 //!
