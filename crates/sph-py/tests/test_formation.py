@@ -39,3 +39,21 @@ def test_run_trials_rows_carry_the_formation_means():
     d = rows.to_dict()
     assert d["mean_occupancy"] == f["mean_occupancy"]
     assert all(r.formation is not None for r in rows.records)
+
+
+def test_blocked_targets_are_recorded_and_handed_to_the_controller():
+    # The box square's five targets inside the box: sph-obs's contacts show them blocked, and
+    # the assignment moves them (docs/formation.md, "Blocked targets"). Seed 0 moves all five.
+    sim = sph_swarm.Simulation("formation_square_blocked", "sph-obs", seed=0)
+    rec = sim.run()
+    moved = rec.formation["relocated_targets"]
+    assert len(moved) == 5
+    assert {tuple(m) for m in map(dict.keys, moved)} == {("target", "from", "to", "cycle")}
+    # Every move left the box (x 0.75-0.85, y 0.26-0.62) for a place some robot has been.
+    for m in moved:
+        x, y = m["to"]
+        assert not (0.75 - 0.0225 < x < 0.85 + 0.0225 and 0.26 - 0.0225 < y < 0.62 + 0.0225), m
+        assert 0.75 <= m["from"][0] <= 0.85, m
+    # The targets handed to the controller now are the moved ones.
+    now = {tuple(np.round(t, 5)) for t in sim.targets}
+    assert all(tuple(np.round(m["to"], 5)) in now for m in moved)
