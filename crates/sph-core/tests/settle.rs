@@ -84,18 +84,22 @@ fn the_swarm_terms_fade_linearly_over_the_last_fade_radius() {
 /// With `fade_obstacles` the obstacle term of a point beside the robot fades as the square of
 /// the swarm terms' weight (0.2² at 0.1 m of a 0.5 m fade); without it, it keeps its full
 /// weight.
+/// f_obs of one step of a robot at (0.3, 0.4) m with its target at `target` and one collision
+/// point at `point`.
+fn obstacle_term(settle: Option<SettleParams>, target: Vector, point: Vector) -> Vector {
+    let robot = [RobotObservation::new(Vector::new(0.3, 0.4), 0.0)];
+    let target = [target];
+    let mut c = SphController::new(with(settle), 1).unwrap();
+    c.record_force_terms(true);
+    c.add_collision_point(point).unwrap();
+    let mut out = [Command::default()];
+    c.step(&Observation::new(&robot, Targets::PerRobot(&target)), &mut out).unwrap();
+    c.force_terms().expect("force terms are recorded")[0].obstacle
+}
+
 #[test]
 fn the_obstacle_term_fades_with_fade_obstacles() {
-    let robot = [RobotObservation::new(Vector::new(0.3, 0.4), 0.0)];
-    let target = [Vector::new(0.3, 0.5)];
-    let obstacle = |settle: Option<SettleParams>| {
-        let mut c = SphController::new(with(settle), 1).unwrap();
-        c.record_force_terms(true);
-        c.add_collision_point(Vector::new(0.25, 0.4)).unwrap();
-        let mut out = [Command::default()];
-        c.step(&Observation::new(&robot, Targets::PerRobot(&target)), &mut out).unwrap();
-        c.force_terms().expect("force terms are recorded")[0].obstacle
-    };
+    let obstacle = |settle| obstacle_term(settle, Vector::new(0.3, 0.5), Vector::new(0.25, 0.4));
     let full = obstacle(None);
     assert!(full.x > 1e-3, "the point pushes the robot away: {full:?}");
     let faded = obstacle(Some(SettleParams::default()));
@@ -108,16 +112,7 @@ fn the_obstacle_term_fades_with_fade_obstacles() {
 /// 0.02 m, 0.04² × 0.4 of its full value; with the release off, 0.04².
 #[test]
 fn the_obstacle_term_is_released_near_the_target() {
-    let robot = [RobotObservation::new(Vector::new(0.3, 0.4), 0.0)];
-    let target = [Vector::new(0.3, 0.42)];
-    let obstacle = |settle: Option<SettleParams>| {
-        let mut c = SphController::new(with(settle), 1).unwrap();
-        c.record_force_terms(true);
-        c.add_collision_point(Vector::new(0.28, 0.4)).unwrap();
-        let mut out = [Command::default()];
-        c.step(&Observation::new(&robot, Targets::PerRobot(&target)), &mut out).unwrap();
-        c.force_terms().expect("force terms are recorded")[0].obstacle
-    };
+    let obstacle = |settle| obstacle_term(settle, Vector::new(0.3, 0.42), Vector::new(0.28, 0.4));
     let full = obstacle(None);
     assert!(full.x > 1e-3, "the point pushes the robot away: {full:?}");
     let released = obstacle(Some(SettleParams::default()));
