@@ -132,7 +132,8 @@ impl BlockedRule {
 
     /// Apply the rule at a solve (control cycle `cycle`): robots at `positions` (m), robot `i`
     /// with target `assignment[i]` of `targets` (m, moved in place), collision `points` (m).
-    /// Returns how many targets moved.
+    /// Returns how many targets moved; 0, with nothing changed, for an `assignment` that is
+    /// not one target index per robot.
     pub fn apply(
         &mut self,
         cycle: u64,
@@ -142,6 +143,9 @@ impl BlockedRule {
         points: &[Vector],
     ) -> usize {
         let n = positions.len();
+        if assignment.len() != n || assignment.iter().any(|&j| j >= targets.len()) {
+            return 0;
+        }
         if self.last.len() != n {
             self.last = positions.to_vec();
             self.held = vec![(0, usize::MAX); n];
@@ -187,7 +191,7 @@ impl BlockedRule {
             let radius = k as Real * step;
             let count = 6 * k;
             for a in 0..count {
-                let angle = core::f32::consts::TAU * a as Real / count as Real;
+                let angle = core::f32::consts::TAU as Real * a as Real / count as Real;
                 let c = origin + Vector::new(radius * angle.cos(), radius * angle.sin());
                 let inside = c.x >= ROBOT_RADIUS
                     && c.y >= ROBOT_RADIUS
@@ -380,6 +384,18 @@ mod tests {
         }
         near_side_known(&mut rule);
         assert_eq!(rule.apply(40, &robots, &[0, 1], &mut targets, &points), 1, "the count carried on");
+    }
+
+    #[test]
+    fn a_mismatched_assignment_changes_nothing() {
+        let (robots, mut targets, points) = pressed();
+        let mut rule = BlockedRule::new(&targets, (1.0, 1.0), ROBOT_RADIUS);
+        near_side_known(&mut rule);
+        for k in 0..4 {
+            assert_eq!(rule.apply(10 * k, &robots, &[0], &mut targets, &points), 0);
+            assert_eq!(rule.apply(10 * k, &robots, &[0, 7], &mut targets, &points), 0);
+        }
+        assert_eq!(targets, pressed().1);
     }
 
     #[test]
