@@ -28,7 +28,10 @@
 
 use std::collections::HashSet;
 
+use serde::{Deserialize, Serialize};
 use sph_core::math::{Real, Vector};
+
+use crate::convert::na_from_array;
 
 use crate::scenario::ROBOT_RADIUS;
 
@@ -60,15 +63,17 @@ pub const SEARCH_RADIUS_M: Real = 0.3;
 /// visited cell lies within a radius of where a robot's centre has been.
 pub const VISIT_CELL_M: Real = ROBOT_RADIUS;
 
-/// One target moved by the rule.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One target moved by the rule, as the trial record keeps it
+/// ([`FormationRecord::relocated_targets`](super::FormationRecord::relocated_targets)).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Relocation {
-    /// The target's index into the shape's targets.
+    /// The target's index in the shape's sample order.
     pub target: usize,
     /// Where the shape put it, m.
-    pub from: Vector,
+    pub from: [Real; 2],
     /// Where it went, m.
-    pub to: Vector,
+    pub to: [Real; 2],
     /// The control cycle of the move.
     pub cycle: u64,
 }
@@ -168,7 +173,7 @@ impl BlockedRule {
             if self.held[i].0 >= HELD_SOLVES
                 && let Some(to) = self.free_place(j, x, targets, points)
             {
-                self.moved.push(Relocation { target: j, from: t, to, cycle });
+                self.moved.push(Relocation { target: j, from: [t.x, t.y], to: [to.x, to.y], cycle });
                 targets[j] = to;
                 self.held[i] = (0, j);
                 count += 1;
@@ -200,7 +205,7 @@ impl BlockedRule {
                 let free = inside
                     && cell(c).is_some_and(|k| self.visited.contains(&k))
                     && targets.iter().enumerate().all(|(m, t)| m == j || (c - t).norm_squared() >= s2)
-                    && self.moved.iter().all(|m| (c - m.from).norm_squared() >= s2)
+                    && self.moved.iter().all(|m| (c - na_from_array(m.from)).norm_squared() >= s2)
                     && (c - origin).norm_squared() >= s2
                     && points.iter().all(|p| (c - p).norm_squared() >= c2);
                 if free {
@@ -296,14 +301,15 @@ mod tests {
         assert_eq!(rule.apply(10, &robots, &a, &mut targets, &points), 0, "one held solve is not enough");
         assert_eq!(rule.apply(20, &robots, &a, &mut targets, &points), 1);
         let m = rule.moved()[0];
-        assert_eq!((m.target, m.from, m.cycle), (0, v(0.53, 0.4), 20));
-        assert_eq!(targets[0], m.to);
+        assert_eq!((m.target, m.from, m.cycle), (0, [0.53, 0.4], 20));
+        assert_eq!(targets[0], na_from_array(m.to));
+        let (to, from) = (na_from_array(m.to), na_from_array(m.from));
         // The new place is known free space (this side of the wall) and free: off the other
         // target, the first place and the point.
-        assert!(m.to.x < 0.5, "{:?} lies beyond the wall, where no robot has been", m.to);
-        assert!((m.to - targets[1]).norm() >= rule.spacing * 0.999);
-        assert!((m.to - m.from).norm() >= rule.spacing * 0.999);
-        assert!((m.to - points[0]).norm() >= CONTACT_REACH_M);
+        assert!(to.x < 0.5, "{to:?} lies beyond the wall, where no robot has been");
+        assert!((to - targets[1]).norm() >= rule.spacing * 0.999);
+        assert!((to - from).norm() >= rule.spacing * 0.999);
+        assert!((to - points[0]).norm() >= CONTACT_REACH_M);
         // It is tested no more.
         assert_eq!(rule.apply(30, &robots, &a, &mut targets, &points), 0);
         assert_eq!(rule.apply(40, &robots, &a, &mut targets, &points), 0);

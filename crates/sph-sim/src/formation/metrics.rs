@@ -39,21 +39,7 @@ pub struct FormationRecord {
     /// The targets the assignment moved because the swarm found them blocked
     /// ([`super::blocked`]), in order; the figures above still judge the shape's own targets.
     #[serde(default)]
-    pub relocated_targets: Vec<RelocatedTarget>,
-}
-
-/// A target moved by the blocked-target rule, as recorded ([`super::blocked::Relocation`]).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RelocatedTarget {
-    /// The target's index in the shape's sample order.
-    pub target: usize,
-    /// Where the shape put it, m.
-    pub from: [Real; 2],
-    /// Where it went, m.
-    pub to: [Real; 2],
-    /// The control cycle of the move.
-    pub cycle: u64,
+    pub relocated_targets: Vec<super::Relocation>,
 }
 
 /// The formation columns of a [`TableRow`](crate::TableRow): means over its trials.

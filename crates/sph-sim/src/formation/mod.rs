@@ -28,14 +28,15 @@ use sph_core::math::{Real, Vector};
 use crate::convert::{na_from_array, vec_from_array};
 use crate::error::SimError;
 use crate::scenario::{Assignment, BlockedTargets, Formation, ROBOT_RADIUS, Scenario};
-use blocked::{BlockedRule, Relocation};
+use blocked::BlockedRule;
 
 pub mod assign;
 pub mod blocked;
 mod metrics;
 mod shape;
 
-pub use metrics::{Evaluator, FormationRecord, FormationSummary, RelocatedTarget, STUCK_AFTER_S};
+pub use blocked::Relocation;
+pub use metrics::{Evaluator, FormationRecord, FormationSummary, STUCK_AFTER_S};
 pub use shape::{inside_polygon, sample};
 
 /// Most robots of a formation scenario: the assignment's cost matrix has `n²` entries (8 B
@@ -303,16 +304,6 @@ impl FormationRun {
 
     /// The record of the trial with final true body centres `positions`.
     pub fn record(&self, positions: &[Vector]) -> FormationRecord {
-        let relocated_targets = self
-            .relocations()
-            .iter()
-            .map(|m| RelocatedTarget {
-                target: m.target,
-                from: [m.from.x, m.from.y],
-                to: [m.to.x, m.to.y],
-                cycle: m.cycle,
-            })
-            .collect();
-        FormationRecord { relocated_targets, ..self.evaluator.record(positions) }
+        FormationRecord { relocated_targets: self.relocations().to_vec(), ..self.evaluator.record(positions) }
     }
 }
