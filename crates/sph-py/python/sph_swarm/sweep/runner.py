@@ -140,8 +140,13 @@ def run(
                     bar.update(batch.trials)
         finally:
             bar.close()
-            for ref in pending:
-                ray.cancel(ref, force=True)
+            # A local instance is shut down below, which ends its tasks. Force-cancelling them
+            # first races replies already on their way and can abort the driver inside Ray
+            # (then an interrupted sweep would exit 1, not 130); so only tasks left in a
+            # session the caller owns are cancelled, and gently.
+            if not started_here:
+                for ref in pending:
+                    ray.cancel(ref)
         secs = time.perf_counter() - t0
         stats["seconds"] = secs
         stats["trials_per_s"] = stats["trials_run"] / secs if secs > 0 else None
