@@ -56,6 +56,10 @@ pub struct ModelArgs {
     /// `robots.compensate` is ignored), and the SPH detector keeps its own ζ and I_thr.
     #[arg(long)]
     pub no_compensation: bool,
+    /// Send sph-obs's wheel speeds as they are: no overdrive of the compensator's wheel
+    /// targets against the motor lag (docs/extensions.md §10; the baselines never get it).
+    #[arg(long)]
+    pub no_overdrive: bool,
     /// Override the physics substeps per 0.1 s control cycle.
     #[arg(long)]
     pub substeps: Option<u32>,
@@ -166,6 +170,9 @@ pub(crate) fn profile_for(model: &ModelArgs, name: ProfileName) -> RobotProfile 
     }
     if model.no_compensation {
         p.compensate = false;
+    }
+    if model.no_overdrive {
+        p.overdrive = false;
     }
     if let Some(j) = model.jitter {
         p.latency_jitter = j;

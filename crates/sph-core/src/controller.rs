@@ -292,6 +292,14 @@ pub trait Controller: Send {
         false
     }
 
+    /// Whether a latency compensator wrapping this controller overdrives its wheel targets
+    /// against the motor lag ([`crate::latency::LatencyParams::overdrive`]). Default false: the
+    /// baselines are sent their wheels as they are; `sph-obs` opts in
+    /// ([`crate::sph::SphParams::overdrive`], `docs/extensions.md` §10).
+    fn accepts_overdrive(&self) -> bool {
+        false
+    }
+
     /// Forget all state, as if newly constructed.
     fn reset(&mut self);
 }
@@ -320,6 +328,9 @@ macro_rules! forward_controller {
             }
             fn uses_contacts(&self) -> bool {
                 (**self).uses_contacts()
+            }
+            fn accepts_overdrive(&self) -> bool {
+                (**self).accepts_overdrive()
             }
             fn reset(&mut self) {
                 (**self).reset()

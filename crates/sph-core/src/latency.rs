@@ -15,7 +15,9 @@
 //! configured latency with the commands still in flight, through the unicycle model of
 //! [`DiffDrive::unicycle`] (optionally through a first-order motor with time constant
 //! `motor_tau`). The inner controller is handed the predicted poses and is otherwise unchanged
-//! (targets, contacts and the participation mask pass through).
+//! (targets, contacts and the participation mask pass through). Under a motor lag its wheel
+//! targets are then overdriven so the lagging wheels' mean speed over the period is the one
+//! asked for ([`LatencyParams::overdrive`]); the other fields of its commands stay as they were.
 //!
 //! Timing model: the step at time `t_k` measures the pose at `t_k` and sends its command at
 //! `t_k`; a command sent at `t_j` becomes the wheels' target at `t_j + latency` and stays so
@@ -62,6 +64,18 @@ pub struct LatencyParams {
     pub motor_tau: Real,
     /// Whether to predict at all; `false` hands the measured poses through unchanged.
     pub enabled: bool,
+    /// Overdrive the wheel targets against the motor lag (default true; no effect when
+    /// `motor_tau` is 0 or the compensator is inactive). Eq. 15 asks for wheel speeds that
+    /// hold over the coming period, but a first-order motor only approaches a new target, so
+    /// the robot turns and accelerates later than commanded and its heading loop rings. With
+    /// this on, the target sent for each wheel is chosen so that the wheel's *mean* speed over
+    /// the period in which the command acts equals the controller's, from the wheel speed
+    /// predicted for the moment it starts to act: `target = (w_cmd − k w_0) / (1 − k)`,
+    /// `k = (τ/Δt)(1 − e^(−Δt/τ))` (0.37 for toio at 10 Hz), then scaled into the wheel limit
+    /// as eq. 15's commands are. Only a controller whose [`Controller::accepts_overdrive`] is
+    /// true is overdriven (`sph-obs`); the others are sent their wheels as they are. Measured
+    /// in `docs/extensions.md` §10.
+    pub overdrive: bool,
 }
 
 impl Default for LatencyParams {
@@ -72,10 +86,12 @@ impl Default for LatencyParams {
 
 impl LatencyParams {
     /// The toio Core Cube as the toio SDK for Unity models it: 0.15 s latency, τ = 0.04 s.
-    pub const TOIO: LatencyParams = LatencyParams { latency: 0.15, motor_tau: 0.04, enabled: true };
+    pub const TOIO: LatencyParams =
+        LatencyParams { latency: 0.15, motor_tau: 0.04, enabled: true, overdrive: true };
 
     /// No compensation.
-    pub const OFF: LatencyParams = LatencyParams { latency: 0.0, motor_tau: 0.0, enabled: false };
+    pub const OFF: LatencyParams =
+        LatencyParams { latency: 0.0, motor_tau: 0.0, enabled: false, overdrive: false };
 
     /// Reject non-finite or negative values, naming the field.
     pub fn validate(&self) -> Result<(), CoreError> {
@@ -114,6 +130,9 @@ pub struct LatencyPredictor {
     wheels: Vec<WheelSpeeds>,
     /// Wheel estimates advanced to the time of the current `predict`, before `record`.
     wheels_now: Vec<WheelSpeeds>,
+    /// Wheel estimates at the time the coming command starts to act (`latency` after the
+    /// current `predict`); `None` for a robot that was not predicted.
+    wheels_at_act: Vec<Option<WheelSpeeds>>,
     predicted: Vec<RobotObservation>,
 }
 
@@ -145,6 +164,7 @@ impl LatencyPredictor {
             filled: 0,
             wheels: alloc::vec![WheelSpeeds::default(); n],
             wheels_now: alloc::vec![WheelSpeeds::default(); n],
+            wheels_at_act: alloc::vec![None; n],
             predicted: alloc::vec![RobotObservation::default(); n],
         })
     }
@@ -216,6 +236,7 @@ impl LatencyPredictor {
             let r = robots[i];
             if !self.params.is_active() || !active.is_none_or(|a| a[i]) {
                 self.predicted[i] = r;
+                self.wheels_at_act[i] = None;
                 continue;
             }
             let (mut p, mut th) = (r.position, r.heading);
@@ -236,8 +257,38 @@ impl LatencyPredictor {
                 }
             });
             self.predicted[i] = RobotObservation::new(p, wrap_angle(th));
+            self.wheels_at_act[i] = Some(w);
         }
         Ok(&self.predicted)
+    }
+
+    /// Overdrive the wheel targets of `out` against the motor lag, as
+    /// [`LatencyParams::overdrive`] describes, for every robot the last
+    /// [`predict`](Self::predict) predicted. Does nothing when `overdrive` is off, the motor
+    /// has no lag or the compensator is inactive. Call it between `predict` and
+    /// [`record`](Self::record), so the prediction integrates the targets actually sent.
+    ///
+    /// # Errors
+    /// A length mismatch.
+    pub fn overdrive(&self, out: &mut [Command]) -> Result<(), CoreError> {
+        check_out(out, self.n)?;
+        let tau = self.params.motor_tau;
+        if !(self.params.overdrive && self.params.is_active() && tau > 0.0) {
+            return Ok(());
+        }
+        // The mean of the first-order response over one period: w̄ = T + (w_0 − T) k.
+        let x = self.period / tau;
+        let k = (1.0 - exp(-x)) / x;
+        for (c, w0) in out.iter_mut().zip(&self.wheels_at_act) {
+            if let Some(w0) = w0 {
+                let t = WheelSpeeds {
+                    left: (c.wheels.left - k * w0.left) / (1.0 - k),
+                    right: (c.wheels.right - k * w0.right) / (1.0 - k),
+                };
+                c.wheels = self.drive.saturate(t);
+            }
+        }
+        Ok(())
     }
 
     /// Record the commands sent at the time of the last [`predict`](Self::predict) (one per
@@ -389,6 +440,9 @@ impl<C: Controller> Controller for LatencyCompensated<C> {
         let predicted = self.predictor.predict(obs.robots, obs.active)?;
         let o = Observation { robots: predicted, measured: Some(obs.measured_poses()), ..*obs };
         self.inner.step(&o, out)?;
+        if self.inner.accepts_overdrive() {
+            self.predictor.overdrive(out)?;
+        }
         self.predictor.record(out)
     }
     fn collision_points(&self) -> &[Vector] {
@@ -396,6 +450,9 @@ impl<C: Controller> Controller for LatencyCompensated<C> {
     }
     fn uses_contacts(&self) -> bool {
         self.inner.uses_contacts()
+    }
+    fn accepts_overdrive(&self) -> bool {
+        self.inner.accepts_overdrive()
     }
     fn reset(&mut self) {
         self.inner.reset();

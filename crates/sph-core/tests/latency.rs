@@ -70,7 +70,7 @@ fn wiggly_commands(k: usize) -> Vec<WheelSpeeds> {
 
 fn check_prediction(latency: Real, tau: Real, tol_pos: f64) {
     let drive = DiffDrive::TOIO;
-    let params = LatencyParams { latency, motor_tau: tau, enabled: true };
+    let params = LatencyParams { latency, motor_tau: tau, enabled: true, overdrive: false };
     let mut pred = LatencyPredictor::new(params, drive, DT, 1).unwrap();
     let sent = wiggly_commands(12);
     let (l, t) = (latency as f64, tau as f64);
@@ -106,10 +106,95 @@ fn prediction_matches_exact_integration_of_in_flight_commands() {
     }
 }
 
+/// Reference mean wheel speeds over `[from, to]` (s) of a wheel started at rest at 0 that
+/// follows, with a first-order lag `tau`, the last of `sent` (sent at `j·DT`) sent at or
+/// before `t − latency` (explicit Euler at 1 µs, f64).
+fn mean_wheels(sent: &[WheelSpeeds], latency: f64, tau: f64, from: f64, to: f64) -> (f64, f64) {
+    let step = 1e-6;
+    let (mut wl, mut wr, mut sl, mut sr) = (0.0, 0.0, 0.0, 0.0);
+    for k in 0..(to / step).round() as usize {
+        let t = (k as f64 + 0.5) * step;
+        let j = ((t - latency) / DT as f64).floor();
+        let (tl, tr) = if j < 0.0 {
+            (0.0, 0.0)
+        } else {
+            let c = sent[(j as usize).min(sent.len() - 1)];
+            (c.left as f64, c.right as f64)
+        };
+        let a = 1.0 - (-step / tau).exp();
+        wl += (tl - wl) * a;
+        wr += (tr - wr) * a;
+        if t >= from {
+            sl += wl * step;
+            sr += wr * step;
+        }
+    }
+    (sl / (to - from), sr / (to - from))
+}
+
+#[test]
+fn overdrive_makes_the_mean_wheel_speed_over_the_acting_period_the_command() {
+    // toio: latency 0.15 s, τ = 0.04 s. The asked-for wheel speeds stay inside the wheel
+    // limit after overdrive (the largest step is 0.12 m/s: 0.12 / (1 − 0.37) < 0.32 − 0.15).
+    let (latency, tau) = (0.15, 0.04);
+    let asked = [ws(0.1, 0.1), ws(0.15, 0.05), ws(0.05, 0.15), ws(0.12, 0.12), ws(0.0, 0.0), ws(-0.05, 0.05)];
+    let run = |overdrive: bool| {
+        let params = LatencyParams { latency, motor_tau: tau, enabled: true, overdrive };
+        let mut pred = LatencyPredictor::new(params, DiffDrive::TOIO, DT, 1).unwrap();
+        let here = [RobotObservation::new(Vector::new(0.3, 0.3), 0.0)];
+        let mut sent = Vec::new();
+        for w in asked {
+            pred.predict(&here, None).unwrap();
+            let mut out = [cmd(w)];
+            pred.overdrive(&mut out).unwrap();
+            pred.record(&out).unwrap();
+            sent.push(out[0].wheels);
+        }
+        sent
+    };
+    let sent = run(true);
+    for (j, w) in asked.iter().enumerate() {
+        // Command j acts on [j·Δt + L, (j + 1)·Δt + L).
+        let from = j as f64 * DT as f64 + latency as f64;
+        let (ml, mr) = mean_wheels(&sent, latency as f64, tau as f64, from, from + DT as f64);
+        assert!(
+            (ml - w.left as f64).abs() < 1e-4 && (mr - w.right as f64).abs() < 1e-4,
+            "command {j}: mean ({ml}, {mr}) for {w:?}"
+        );
+    }
+    // Without it the wheels lag behind: the first command's mean is 37 % short.
+    let plain = run(false);
+    assert_eq!(plain, asked.to_vec());
+    let (ml, _) = mean_wheels(&plain, latency as f64, tau as f64, 0.15, 0.25);
+    assert!((ml - 0.1 * (1.0 - 0.367)).abs() < 1e-3, "mean {ml}");
+}
+
+#[test]
+fn overdrive_keeps_the_wheel_limit_and_leaves_unpredicted_robots_alone() {
+    let params = LatencyParams { latency: 0.15, motor_tau: 0.04, enabled: true, overdrive: true };
+    let mut pred = LatencyPredictor::new(params, DiffDrive::TOIO, DT, 2).unwrap();
+    let here = [
+        RobotObservation::new(Vector::new(0.1, 0.1), 0.0),
+        RobotObservation::new(Vector::new(0.3, 0.1), 0.0),
+    ];
+    pred.predict(&here, Some(&[true, false])).unwrap();
+    let full = ws(0.3, 0.2);
+    let mut out = [cmd(full), cmd(full)];
+    pred.overdrive(&mut out).unwrap();
+    let limit = DiffDrive::TOIO.max_wheel_speed;
+    let w = out[0].wheels;
+    assert!((w.left - limit).abs() < 1e-6 && w.right < w.left && w.right > full.right, "{w:?}");
+    // From rest the targets are 1/(1 − k) of the command, scaled into the limit with their
+    // ratio kept, as eq. 15's saturation keeps it.
+    assert!((w.right / w.left - 2.0 / 3.0).abs() < 1e-5, "{w:?}");
+    assert_eq!(out[1].wheels, full, "a robot the prediction skipped is sent what it asked for");
+    assert!(pred.overdrive(&mut [cmd(full)]).is_err(), "length mismatch");
+}
+
 #[test]
 fn prediction_moves_the_pose_by_the_in_flight_commands() {
     // Straight at 0.2 m/s for two cycles, latency 0.15 s: the robot will be 3 cm further on.
-    let params = LatencyParams { latency: 0.15, motor_tau: 0.0, enabled: true };
+    let params = LatencyParams { latency: 0.15, motor_tau: 0.0, enabled: true, overdrive: false };
     let mut pred = LatencyPredictor::new(params, DiffDrive::TOIO, DT, 1).unwrap();
     let here = [RobotObservation::new(Vector::new(0.1, 0.2), 0.0)];
     assert_eq!(pred.predict(&here, None).unwrap()[0], here[0], "nothing sent yet");
@@ -161,7 +246,9 @@ impl Controller for Fixed {
 
 #[test]
 fn disabled_or_zero_latency_is_a_pass_through() {
-    for params in [LatencyParams::OFF, LatencyParams { latency: 0.0, motor_tau: 0.04, enabled: true }] {
+    for params in
+        [LatencyParams::OFF, LatencyParams { latency: 0.0, motor_tau: 0.04, enabled: true, overdrive: true }]
+    {
         let inner = Fixed { drive: DiffDrive::TOIO, v: Vector::new(0.1, 0.0), seen: vec![] };
         let mut c = LatencyCompensated::new(inner, params).unwrap();
         let r = [RobotObservation::new(Vector::new(0.2, 0.3), 1.0)];
@@ -257,7 +344,7 @@ fn run_sph(compensated: bool, wall: Option<Real>, cycles: usize) -> (Vec<Vector>
     let params = SphParams::default();
     let drive = params.drive;
     let inner = SphController::new(params, 1).unwrap();
-    let lat = LatencyParams { latency: 0.2, motor_tau: 0.0, enabled: compensated };
+    let lat = LatencyParams { latency: 0.2, motor_tau: 0.0, enabled: compensated, overdrive: true };
     let mut c = LatencyCompensated::new(inner, lat).unwrap();
     let mut plant = Plant { drive, pending: vec![], pose: (Vector::new(0.1, 0.45), 2.5), wall };
     let goal = Vector::new(0.8, 0.45);

@@ -135,11 +135,13 @@ fn paper_and_default_differ_exactly_by_the_extensions() {
     assert_eq!(p.repulsion_density, None);
     assert_eq!(p.settle, None);
     assert_eq!(p.route, None);
+    assert!(!p.overdrive);
     let with_ext = SphParams {
         goal_horizon: Some(0.05),
         repulsion_density: Some(39.0),
         settle: Some(sph_core::sph::SettleParams::default()),
         route: Some(sph_core::sph::RouteParams::default()),
+        overdrive: true,
         detector: DetectorParams {
             gap: GapMeasure::Velocity,
             jam_guard: Some(0.075),
@@ -151,7 +153,7 @@ fn paper_and_default_differ_exactly_by_the_extensions() {
     };
     assert_eq!(with_ext, d);
     // The plain SPH baseline has no detector, so no extension acts in it.
-    assert!(!d.without_detection().detector.enabled);
+    assert!(!d.without_detection().detector.enabled && !d.without_detection().overdrive);
 }
 
 #[test]

@@ -139,6 +139,12 @@ pub struct RobotProfile {
     /// `motorTau`, `CubeHandle.MotorTau`; docs/toio-notes.md §10). Ideal: 0.
     #[serde(default)]
     pub nominal_motor_tau: Real,
+    /// Let the compensator overdrive the wheel targets of the controllers that accept it
+    /// against the motor lag ([`sph_core::latency::LatencyParams::overdrive`]; `sph-obs` only,
+    /// and a no-op without a nominal motor lag). Default true; the command line's
+    /// `--no-overdrive` turns it off.
+    #[serde(default = "default_true")]
+    pub overdrive: bool,
 }
 
 fn default_true() -> bool {
@@ -169,6 +175,7 @@ impl RobotProfile {
         compensate: true,
         nominal_latency: 0.0,
         nominal_motor_tau: 0.0,
+        overdrive: true,
     };
 
     /// The toio SDK for Unity simulator's cube, with toio's command and pose quantisation.
@@ -207,6 +214,7 @@ impl RobotProfile {
             latency: r.nominal_latency.unwrap_or(self.nominal_latency),
             motor_tau: self.nominal_motor_tau,
             enabled: r.compensate.unwrap_or(self.compensate),
+            overdrive: self.overdrive,
         }
     }
 

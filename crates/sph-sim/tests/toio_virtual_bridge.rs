@@ -21,7 +21,7 @@ const FRAME: MatFrame = MatFrame::new(Mat::DEVELOPER, YAxis::Up);
 /// 30 ms each way plus a substep of sampling (77 ms), as `sph-swarm toio run` does.
 fn controller(kind: ControllerKind, n: usize, seed: u64) -> Box<dyn sph_core::controller::Controller> {
     let c = build_controller(kind, &ControllerParams::defaults_for(kind), n, seed).expect("controller");
-    let params = LatencyParams { latency: 0.077, motor_tau: 0.04, enabled: true };
+    let params = LatencyParams { latency: 0.077, motor_tau: 0.04, enabled: true, overdrive: true };
     compensate(c, params).expect("compensator")
 }
 
@@ -263,7 +263,12 @@ fn table_ii_trial(field_name: &str, seed: u64, set_b: bool, time_limit: Option<f
         spec.apply_link_rule(&scenario, 0.020, compensation_ms / 1000.0).expect("link rule");
     }
     let c = spec.build(scenario.robots.count, seed).expect("controller");
-    let params = LatencyParams { latency: (compensation_ms / 1000.0) as f32, motor_tau: 0.04, enabled: true };
+    let params = LatencyParams {
+        latency: (compensation_ms / 1000.0) as f32,
+        motor_tau: 0.04,
+        enabled: true,
+        overdrive: true,
+    };
     let mut c = compensate(c, params).expect("compensator");
     let (mut field, mut cubes) =
         VirtualField::placed(&scenario, FRAME, seed, &VirtualOptions::toio_ble(seed)).expect("field");

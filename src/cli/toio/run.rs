@@ -70,6 +70,11 @@ pub struct ToioRunArgs {
     /// SDK's figure); off for rvo and bound (measured: they fail with it).
     #[arg(long)]
     pub compensate_ms: Option<f64>,
+    /// Send sph-obs's wheel speeds as they are: no overdrive of the compensator's wheel
+    /// targets against the cube's motor lag (docs/extensions.md §10; the baselines never get
+    /// it).
+    #[arg(long)]
+    pub no_overdrive: bool,
     /// Never command more than this wheel speed, m/s (default: 115 units ≈ 0.324 m/s).
     #[arg(long)]
     pub speed_limit: Option<f32>,
@@ -155,6 +160,7 @@ fn setup(a: &ToioRunArgs) -> Result<Setup> {
             latency: ms(c_ms, "compensate-ms")?.as_secs_f32(),
             motor_tau: RobotProfile::TOIO.motor_tau,
             enabled: true,
+            overdrive: !a.no_overdrive,
         }
     } else {
         LatencyParams::OFF

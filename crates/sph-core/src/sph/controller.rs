@@ -338,6 +338,10 @@ impl Controller for SphController {
         self.memory.points()
     }
 
+    fn accepts_overdrive(&self) -> bool {
+        self.params.overdrive
+    }
+
     fn reset(&mut self) {
         let n = self.n;
         self.velocity.clear();

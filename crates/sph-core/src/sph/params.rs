@@ -266,6 +266,12 @@ pub struct SphParams {
     pub search: NeighborSearch,
     /// Differential-drive model (eq. 15).
     pub drive: DiffDrive,
+    /// Extension (not in the paper): let a latency compensator overdrive this controller's
+    /// wheel targets against the motor lag, so the wheels' mean speed over each period is the
+    /// one eq. 15 asks for ([`crate::latency::LatencyParams::overdrive`]; no effect without a
+    /// compensator or a motor lag, as under the `ideal` profile). `false` (the paper): the
+    /// wheel speeds are sent as they are (`docs/extensions.md` §10).
+    pub overdrive: bool,
 }
 
 impl Default for SphParams {
@@ -305,6 +311,7 @@ impl Default for SphParams {
             options: SphOptions::default(),
             search: NeighborSearch::Grid,
             drive: DiffDrive::TOIO,
+            overdrive: true,
         }
     }
 }
@@ -324,14 +331,17 @@ impl SphParams {
             detector: DetectorParams::default(),
             memory: MemoryParams::default(),
             options: SphOptions::default(),
+            overdrive: false,
             ..Self::default()
         }
     }
 
     /// The plain SPH controller of Pac et al. (paper eq. 8): these parameters with the
-    /// detector, and so the obstacle term, switched off.
+    /// detector, and so the obstacle term, switched off, and the wheels sent as they are
+    /// (no [`overdrive`](Self::overdrive)).
     pub fn without_detection(mut self) -> Self {
         self.detector.enabled = false;
+        self.overdrive = false;
         self
     }
 

@@ -167,7 +167,7 @@ impl PyTrials {
 /// them (`{"physics": {"friction": 0.3}, "controllers": {"sph-obs": {"h": 0.25}}}`), then
 /// validated; ScenarioError names the key. profile_overrides: a dict merged over the named
 /// profile's fields (`latency`, `latency_jitter`, `command_loss`, `nominal_latency`, `motor_tau`, `position_noise`,
-/// `compensate`, …; numbers must be >= 0); ParameterError names the key. The sweep package
+/// `compensate`, `overdrive`, …; numbers must be >= 0); ParameterError names the key. The sweep package
 /// (docs/sweeps.md) sets its axes through these two.
 ///
 /// The result is the command line's: `run_trials(s, c, trials=t, seed=k, profile=p).to_dict()`
