@@ -373,3 +373,52 @@ fn the_pull_aims_at_a_cell_in_sight_not_through_the_wall_end() {
     assert!(clearance(sight) >= 0.03, "in sight: {sight:?}, clearance {}", clearance(sight));
     assert!(clearance(blind) < 0.03, "the last cell cuts the end: {blind:?}, clearance {}", clearance(blind));
 }
+
+/// A closed box of points round the origin, x and y in [−0.2, 0.2] m every 0.02 m, but for a
+/// narrow gap in its top side: the top's points stop at x = ±0.044 m (0.088 m apart, within
+/// the join, while each alone leaves the cells at the gap's middle free).
+fn box_with_a_narrow_gap() -> Vec<Vector> {
+    let mut pts = Vec::new();
+    for k in 0..=20 {
+        let t = -0.2 + 0.02 * k as Real;
+        pts.push(Vector::new(-0.2, t));
+        pts.push(Vector::new(0.2, t));
+        pts.push(Vector::new(t, -0.2));
+    }
+    for k in 0..=7 {
+        let x = 0.044 + 0.022 * k as Real;
+        pts.push(Vector::new(x, 0.2));
+        pts.push(Vector::new(-x, 0.2));
+    }
+    pts
+}
+
+#[test]
+fn a_gap_the_joins_close_reopens_when_the_field_shuts_the_robots_in() {
+    let (robot, goal) = (Vector::new(0.01, 0.01), Vector::new(0.6, 0.01));
+    let pts = box_with_a_narrow_gap();
+    let mut reopened = controller(RouteParams::default(), 1, &pts);
+    let mut shut = controller(RouteParams { reopen_when_enclosed: false, ..RouteParams::default() }, 1, &pts);
+    let out = step_with(&mut reopened, &[robot], None, goal, None);
+    let stuck = step_with(&mut shut, &[robot], None, goal, None);
+    // Shut in, the robot gets the straight pull, which presses it on the box's right side.
+    assert!(pull(&stuck).y.abs() < 1e-6, "shut in: the straight pull, {:?}", stuck.position);
+    assert_eq!(shut.route_pull(0), None);
+    // Reopened, the field leads it up to the gap in the top.
+    assert!(pull(&out).y > 0.5, "the pull leans to the gap above: {:?}", out.position);
+    // With the gap as wide as the join, nothing is shut in and both fields agree to the bit.
+    let wide: Vec<Vector> = pts
+        .iter()
+        .map(|&q| if q.y == 0.2 && q.x.abs() < 0.19 { Vector::new(q.x * 1.1, q.y) } else { q })
+        .collect();
+    let a = step_with(&mut controller(RouteParams::default(), 1, &wide), &[robot], None, goal, None);
+    let b = step_with(
+        &mut controller(RouteParams { reopen_when_enclosed: false, ..RouteParams::default() }, 1, &wide),
+        &[robot],
+        None,
+        goal,
+        None,
+    );
+    assert_eq!(a, b);
+    assert!(pull(&a).y > 0.5, "the wide gap is open to both: {:?}", a.position);
+}

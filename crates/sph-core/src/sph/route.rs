@@ -105,6 +105,17 @@ pub struct RouteParams {
     /// Why: round the end of a wall the last cell lies behind the wall's end, and a pull
     /// towards it drives the robot into the end it is meant to pass.
     pub aim_in_sight: bool,
+    /// Whether the field is drawn again without the joins when it shuts a robot in: when no
+    /// cell within three of an active robot's body has a way to the goal (the neighbourhood a
+    /// robot pressed into the blocked rim already starts from), the points alone are drawn,
+    /// each inflated by `inflate`. Default true.
+    ///
+    /// Why: the generated fields are solvable, so a robot the field shuts in means the joins
+    /// have closed a real passage. At a narrow gap (0.08–0.12 m) the points of the robots
+    /// pressed at its two edges lie about 0.06 m apart, within `join`, and the robots between
+    /// two walls then get the straight pull and press on the wall nearest the goal. Fields whose
+    /// inferred walls leave every robot a way out are unchanged to the bit.
+    pub reopen_when_enclosed: bool,
 }
 
 impl Default for RouteParams {
@@ -125,6 +136,7 @@ impl Default for RouteParams {
             visits_open: true,
             yield_on_known_way: true,
             aim_in_sight: true,
+            reopen_when_enclosed: true,
         }
     }
 }
@@ -155,6 +167,10 @@ const ORTH: u32 = 5;
 const DIAG: u32 = 7;
 /// Cost of a cell not reached from the goal.
 const UNREACHED: u32 = u32::MAX;
+
+/// Cells round a robot's own within which a way to the goal is looked for when its own cell
+/// has none (it is pressed into the blocked rim of a wall): 3 cells, 6 cm at the default cell.
+const RIM: i32 = 3;
 /// `RouteMap::los`: not yet known, clear, blocked.
 const LOS_UNKNOWN: u8 = 0;
 const LOS_CLEAR: u8 = 1;
@@ -274,7 +290,7 @@ impl RouteMap {
         let grew = self.cover(p, core::iter::once(goal).chain(bodies.clone()));
         // A cell is visited once a body centre has come within half a cell of its centre.
         let r2 = 0.25 * self.cell * self.cell;
-        for b in bodies {
+        for b in bodies.clone() {
             let (bi, bj) = self.index_of(b);
             for j in bj - 1..=bj + 1 {
                 for i in bi - 1..=bi + 1 {
@@ -337,6 +353,26 @@ impl RouteMap {
         };
         self.goal_cell = self.index_of(goal);
         self.solve(p.unknown_cost);
+        if p.reopen_when_enclosed && p.join > 0.0 && self.encloses(bodies) {
+            let sources = core::mem::take(&mut self.sources);
+            self.draw(&RouteParams { join: 0.0, ..*p }, &sources);
+            self.sources = sources;
+            self.close(p);
+            self.los.clear();
+            self.los.resize(self.nx * self.ny, LOS_UNKNOWN);
+            self.solve(p.unknown_cost);
+        }
+    }
+
+    /// Whether the field shuts some robot in: no cell within [`RIM`] cells of its body's has
+    /// a way to the goal.
+    fn encloses(&self, mut bodies: impl Iterator<Item = Vector>) -> bool {
+        bodies.any(|b| {
+            let (i, j) = self.index_of(b);
+            let reached =
+                |di: i32, dj: i32| self.flat(i + di, j + dj).is_some_and(|n| self.dist[n] != UNREACHED);
+            !(-RIM..=RIM).any(|dj| (-RIM..=RIM).any(|di| reached(di, dj)))
+        })
     }
 
     /// Block the cells of `sources` (the blocking points), joined pairwise within `join`.
@@ -568,8 +604,8 @@ impl RouteMap {
         if self.dist[at] == UNREACHED {
             // Inside a blocked rim (pressed against a wall): start from the best cell nearby.
             let mut best = None;
-            for dj in -3..=3 {
-                for di in -3..=3 {
+            for dj in -RIM..=RIM {
+                for di in -RIM..=RIM {
                     if let Some(n) = self.flat(i + di, j + dj)
                         && self.dist[n] != UNREACHED
                         && best.is_none_or(|b: usize| self.dist[n] < self.dist[b])
