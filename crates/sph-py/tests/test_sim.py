@@ -177,6 +177,19 @@ def test_run_trials_is_deterministic_and_thread_independent() -> None:
     assert c["records"][0] == a["records"][1]  # trial k uses seed + k
 
 
+def test_overdrive_is_a_profile_switch_for_sph_obs_only() -> None:
+    # docs/extensions.md §10: under `toio` sph-obs's wheel targets are overdriven against the
+    # motor lag; `overdrive = False` sends them as they are. No baseline is ever overdriven.
+    def rec(controller: str, **over: object) -> list:
+        t = sph_swarm.run_trials("barricade", controller, trials=2, seed=0, profile="toio", profile_overrides=over)
+        return [r.to_dict() for r in t.records]
+
+    assert rec("sph-obs") != rec("sph-obs", overdrive=False)
+    assert rec("bound") == rec("bound", overdrive=False)
+    with pytest.raises(sph_swarm.ParameterError, match="profile_overrides.overdrive"):
+        rec("sph-obs", overdrive=3)
+
+
 def test_controller_objects_and_profiles() -> None:
     s = sph_swarm.load_scenario("dense_pillar")
     ctrl = sph_swarm.SphController(s.n_robots, s.goal, obstacle_detection=False)
