@@ -333,8 +333,7 @@ impl RouteMap {
         let changed = self.close(p);
         self.sources = sources;
         if changed || moved || self.los.len() != self.nx * self.ny {
-            self.los.clear();
-            self.los.resize(self.nx * self.ny, LOS_UNKNOWN);
+            self.forget_sight();
         }
         self.workspace = workspace;
         self.open = match workspace {
@@ -358,10 +357,15 @@ impl RouteMap {
             self.draw(&RouteParams { join: 0.0, ..*p }, &sources);
             self.sources = sources;
             self.close(p);
-            self.los.clear();
-            self.los.resize(self.nx * self.ny, LOS_UNKNOWN);
+            self.forget_sight();
             self.solve(p.unknown_cost);
         }
+    }
+
+    /// Forget every cell's straight-run test (the blocked cells or the grid changed).
+    fn forget_sight(&mut self) {
+        self.los.clear();
+        self.los.resize(self.nx * self.ny, LOS_UNKNOWN);
     }
 
     /// Whether the field shuts some robot in: no cell within [`RIM`] cells of its body's has
