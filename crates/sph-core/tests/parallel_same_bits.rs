@@ -26,12 +26,20 @@ fn bits(v: &Vector) -> [u32; 2] {
 /// `threads` threads; robots whose index is a multiple of 7 move at half their command (so the
 /// detector fires) and every 50th is left out.
 fn run(n: usize, steps: usize, threads: usize, params: SphParams) -> Vec<Record> {
-    run_to(n, steps, threads, params, false)
+    run_to(n, steps, threads, params, false, None)
 }
 
 /// [`run`], with `one_goal` every robot heading for one goal beyond the swarm (so the routing
-/// field steers round the points) instead of a target of its own.
-fn run_to(n: usize, steps: usize, threads: usize, params: SphParams, one_goal: bool) -> Vec<Record> {
+/// field steers round the points) instead of a target of its own, and with `wall` a row of
+/// points along y = `wall` m.
+fn run_to(
+    n: usize,
+    steps: usize,
+    threads: usize,
+    params: SphParams,
+    one_goal: bool,
+    wall: Option<Real>,
+) -> Vec<Record> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
     pool.install(|| {
         let spacing = (sph_core::math::PI * (params.kappa * params.h).powi(2) / 20.0).sqrt();
@@ -46,7 +54,9 @@ fn run_to(n: usize, steps: usize, threads: usize, params: SphParams, one_goal: b
                 )
             })
             .collect();
-        let targets: Vec<Vector> = robots.iter().map(|r| r.position + Vector::new(0.8, -0.3)).collect();
+        // Targets of their own: past the wall, if there is one.
+        let shift = if wall.is_some() && !one_goal { Vector::new(0.3, -1.2) } else { Vector::new(0.8, -0.3) };
+        let targets: Vec<Vector> = robots.iter().map(|r| r.position + shift).collect();
         let active: Vec<bool> = (0..n).map(|i| i % 50 != 3).collect();
         let mut capped = params;
         capped.memory.max_points = Some((n / 10).max(8));
@@ -56,10 +66,9 @@ fn run_to(n: usize, steps: usize, threads: usize, params: SphParams, one_goal: b
             let r = robots[(rng.next_u64() % n as u64) as usize].position;
             c.add_collision_point(r + Vector::new(0.05, 0.0)).expect("finite");
         }
-        if one_goal {
-            // A wall between the swarm's first rows and the goal.
+        if let Some(y) = wall {
             for k in 0..200 {
-                c.add_collision_point(Vector::new(-1.0 + 0.02 * k as Real, -1.0)).expect("finite");
+                c.add_collision_point(Vector::new(-1.0 + 0.02 * k as Real, y)).expect("finite");
             }
         }
         let mut out = vec![Command::default(); n];
@@ -164,10 +173,34 @@ fn routed_swarm_same_bits_at_one_two_and_three_threads() {
     let params =
         SphParams { detector: sph_core::detector::DetectorParams { clearing: None, ..d.detector }, ..d };
     let (n, steps) = (10_000, 4);
-    let one = run_to(n, steps, 1, params, true);
+    // A wall between the swarm's first rows and the goal.
+    let one = run_to(n, steps, 1, params, true, Some(-1.0));
     assert!(one.last().is_some_and(|r| r.routed > 0), "some robot must be routed");
     for threads in [2, 3] {
-        let many = run_to(n, steps, threads, params, true);
+        let many = run_to(n, steps, threads, params, true, Some(-1.0));
+        for (k, (a, b)) in one.iter().zip(&many).enumerate() {
+            assert!(a == b, "N = {n}, {threads} threads: step {k} differs from one thread");
+        }
+    }
+}
+
+#[test]
+fn per_robot_routes_same_bits_at_one_two_and_three_threads() {
+    // Per-robot targets past a wall across the swarm's first row: each robot has a field of its
+    // own. A coarse grid keeps the n fields under `max_cells`, so that enough robots for the
+    // parallel step are routed.
+    let d = SphParams::default();
+    let route = sph_core::sph::RouteParams { cell: 0.3, inflate: 0.2, ..Default::default() };
+    let params = SphParams {
+        detector: sph_core::detector::DetectorParams { clearing: None, ..d.detector },
+        route: Some(route),
+        ..d
+    };
+    let (n, steps) = (2_100, 3);
+    let one = run_to(n, steps, 1, params, false, Some(-0.6));
+    assert!(one.last().is_some_and(|r| r.routed > 0), "some robot must be routed");
+    for threads in [2, 3] {
+        let many = run_to(n, steps, threads, params, false, Some(-0.6));
         for (k, (a, b)) in one.iter().zip(&many).enumerate() {
             assert!(a == b, "N = {n}, {threads} threads: step {k} differs from one thread");
         }

@@ -1,6 +1,6 @@
 //! Routing round the inferred walls (`SphParams::route`, docs/extensions.md §9): the distance
 //! field over the gap points, its preference for the cells robots have visited, the nearest point
-//! per sector, and the cohesion a routed robot gives up.
+//! per sector, the cohesion a routed robot gives up, and the fields of per-robot targets.
 
 use sph_core::detector::DetectorParams;
 use sph_core::prelude::*;
@@ -20,15 +20,16 @@ fn wall(x: Real, y0: Real, y1: Real) -> Vec<Vector> {
     (0..=n).map(|k| Vector::new(x, y0 + k as Real * 0.02)).collect()
 }
 
-/// Step the robots (body centres, heading 0) `steps` times towards `goal` with `points`
-/// recorded; the force terms of the last step.
-fn run(
+/// Step the robots (body centres, heading 0) `steps` times towards `targets` with `points`
+/// recorded: the force terms of the last step, each robot's routed pull direction, and the
+/// commands.
+fn step_all(
     params: SphParams,
     robots: &[Vector],
-    goal: Vector,
+    targets: Targets<'_>,
     points: &[Vector],
     steps: usize,
-) -> Vec<ForceTerms> {
+) -> (Vec<ForceTerms>, Vec<Option<Vector>>, Vec<Command>) {
     let mut c = SphController::new(params, robots.len()).unwrap();
     c.record_force_terms(true);
     for &p in points {
@@ -37,9 +38,21 @@ fn run(
     let obs: Vec<_> = robots.iter().map(|&b| RobotObservation::new(b, 0.0)).collect();
     let mut out = vec![Command::default(); robots.len()];
     for _ in 0..steps {
-        c.step(&Observation::new(&obs, Targets::Single(goal)), &mut out).unwrap();
+        c.step(&Observation::new(&obs, targets), &mut out).unwrap();
     }
-    c.force_terms().expect("force terms are recorded").to_vec()
+    let pulls = (0..robots.len()).map(|i| c.route_pull(i)).collect();
+    (c.force_terms().expect("force terms are recorded").to_vec(), pulls, out)
+}
+
+/// [`step_all`] towards one `goal`: the force terms of the last step.
+fn run(
+    params: SphParams,
+    robots: &[Vector],
+    goal: Vector,
+    points: &[Vector],
+    steps: usize,
+) -> Vec<ForceTerms> {
+    step_all(params, robots, Targets::Single(goal), points, steps).0
 }
 
 /// The direction of eq. 7's position part (the damping of a robot that starts still is zero on
@@ -153,28 +166,113 @@ fn a_robot_on_a_long_detour_gives_up_its_cohesion() {
     assert_eq!(on[1].pressure, kept[1].pressure);
 }
 
+/// [`step_all`] towards each robot's own target.
+fn run_per(
+    params: SphParams,
+    robots: &[Vector],
+    targets: &[Vector],
+    points: &[Vector],
+    steps: usize,
+) -> (Vec<ForceTerms>, Vec<Option<Vector>>, Vec<Command>) {
+    step_all(params, robots, Targets::PerRobot(targets), points, steps)
+}
+
 #[test]
-fn per_robot_targets_ignore_the_field() {
+fn per_robot_targets_ignore_the_field_when_told() {
     let robots = [Vector::new(0.0, 0.0), Vector::new(0.1, 0.05)];
     let targets = [Vector::new(0.6, 0.0), Vector::new(0.6, 0.1)];
     let pts = wall(0.2, -0.4, 0.1);
-    let go = |route: Option<RouteParams>| {
-        let mut c = SphController::new(params(route), 2).unwrap();
-        c.record_force_terms(true);
-        for &p in &pts {
-            c.add_collision_point(p).unwrap();
-        }
-        let obs: Vec<_> = robots.iter().map(|&b| RobotObservation::new(b, 0.0)).collect();
-        let mut out = vec![Command::default(); 2];
-        for _ in 0..5 {
-            c.step(&Observation::new(&obs, Targets::PerRobot(&targets)), &mut out).unwrap();
-        }
-        (c.force_terms().expect("force terms are recorded").to_vec(), out)
-    };
-    let (a, oa) = go(Some(RouteParams::default()));
-    let (b, ob) = go(None);
+    let off = RouteParams { per_robot: false, ..RouteParams::default() };
+    let (a, pa, oa) = run_per(params(Some(off)), &robots, &targets, &pts, 5);
+    let (b, _, ob) = run_per(params(None), &robots, &targets, &pts, 5);
     assert_eq!(a, b);
     assert_eq!(oa, ob);
+    assert_eq!(pa, vec![None, None]);
+    // A field of n grids larger than `max_cells` in all is not built: the pulls stay straight.
+    let small = RouteParams { max_cells: 100, ..RouteParams::default() };
+    let (c, pc, oc) = run_per(params(Some(small)), &robots, &targets, &pts, 5);
+    assert_eq!((c, oc), (b, ob));
+    assert_eq!(pc, vec![None, None]);
+}
+
+#[test]
+fn each_robot_is_routed_round_the_wall_before_its_own_target() {
+    // A wall from y = −0.4 to 0.1 m at x = 0.2. Robot 0's target lies straight behind it;
+    // robot 1's target lies above the wall's end, in sight.
+    let robots = [Vector::new(0.0, 0.0), Vector::new(0.0, 0.35)];
+    let targets = [Vector::new(0.6, -0.1), Vector::new(0.6, 0.35)];
+    let pts = wall(0.2, -0.4, 0.1);
+    let (on, pulls, _) = run_per(params(Some(RouteParams::default())), &robots, &targets, &pts, 1);
+    let (straight, _, _) = run_per(params(None), &robots, &targets, &pts, 1);
+    let u = pulls[0].expect("robot 0's way to its target is blocked");
+    assert!(u.y > 0.3, "robot 0 is pulled towards the wall's upper end: {u:?}");
+    assert!((pull(&on[0]) - u).norm() < 1e-5, "{:?} along {u:?}", on[0].position);
+    assert!(
+        pull(&straight[0]).y < 0.0,
+        "without routing it is pulled into the wall: {:?}",
+        straight[0].position
+    );
+    // Robot 1 sees its own target: no routing, the pull of the paper to the bit.
+    assert_eq!(pulls[1], None);
+    assert_eq!(on[1].position, straight[1].position);
+    // Two robots behind the wall, their targets past its two ends: each follows the field of
+    // its own target, one over the upper end and one under the lower.
+    let robots = [Vector::new(0.0, 0.0), Vector::new(0.0, -0.3)];
+    let targets = [Vector::new(0.6, 0.05), Vector::new(0.6, -0.5)];
+    let (_, pulls, _) = run_per(params(Some(RouteParams::default())), &robots, &targets, &pts, 1);
+    assert!(pulls[0].is_some_and(|u| u.y > 0.3), "{:?}", pulls[0]);
+    assert!(pulls[1].is_some_and(|u| u.y < -0.3), "{:?}", pulls[1]);
+}
+
+#[test]
+fn per_robot_fields_draw_walls_not_lone_points() {
+    // One gap point on the straight way to the target: f_obs handles it and the pull stays
+    // straight. Two within `join` (0.09 m) of each other: a wall, and the robot is routed.
+    let robots = [Vector::new(0.0, 0.0)];
+    let targets = [Vector::new(0.6, 0.0)];
+    let (_, lone, _) =
+        run_per(params(Some(RouteParams::default())), &robots, &targets, &[Vector::new(0.3, 0.0)], 1);
+    assert_eq!(lone, vec![None]);
+    let pair = [Vector::new(0.3, 0.0), Vector::new(0.3, 0.06)];
+    let (_, walled, _) = run_per(params(Some(RouteParams::default())), &robots, &targets, &pair, 1);
+    assert!(walled[0].is_some(), "a wall of two points routes the robot");
+    // With one goal the lone point is drawn, as before.
+    let one = run(params(Some(RouteParams::default())), &robots, targets[0], &[Vector::new(0.3, 0.0)], 1)[0];
+    assert!(pull(&one).y.abs() > 1e-3, "{:?}", one.position);
+}
+
+#[test]
+fn a_target_against_the_points_keeps_its_own_cells_open() {
+    // The target lies 0.01 m in front of a wall of points at x = 0.2 (every cell round it within
+    // `inflate` of them), behind a shorter wall at x = 0.1 that blocks the straight way. The
+    // field still starts from the target, and the robot is routed over the short wall's end.
+    let robots = [Vector::new(0.0, 0.0)];
+    let targets = [Vector::new(0.19, -0.1)];
+    let mut pts = wall(0.2, -0.4, 0.1);
+    pts.extend(wall(0.1, -0.3, 0.02));
+    let (_, pulls, _) = run_per(params(Some(RouteParams::default())), &robots, &targets, &pts, 1);
+    let u = pulls[0].expect("the robot is routed");
+    assert!(u.y > 0.1, "over the short wall's upper end: {u:?}");
+}
+
+#[test]
+fn a_robot_routed_to_its_own_target_keeps_its_cohesion() {
+    // As `a_robot_on_a_long_detour_gives_up_its_cohesion`, with per-robot targets: the
+    // formation's robots keep their negative pressure (the settling rule fades it near the target).
+    let robots = [Vector::new(0.0, 0.0), Vector::new(0.35, 0.1)];
+    let targets = [Vector::new(0.6, 0.0), Vector::new(0.6, 0.1)];
+    let pts = wall(0.2, -0.5, 0.5);
+    let (on, pulls, _) = run_per(params(Some(RouteParams::default())), &robots, &targets, &pts, 1);
+    let (kept, _, _) = run_per(
+        params(Some(RouteParams { no_cohesion_when_routed: false, ..RouteParams::default() })),
+        &robots,
+        &targets,
+        &pts,
+        1,
+    );
+    assert!(pulls[0].is_some());
+    assert!(on[0].pressure < 0.0, "{}", on[0].pressure);
+    assert_eq!(on[0].pressure, kept[0].pressure);
 }
 
 #[test]

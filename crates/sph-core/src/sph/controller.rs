@@ -131,6 +131,17 @@ pub struct SphController {
     pub(super) isa: Isa,
     /// The shared distance field of [`super::RouteParams`] (empty without it).
     pub(super) route: RouteMap,
+    /// Per-robot targets: the field of each robot's own target (robot order; empty unless
+    /// [`super::RouteParams::per_robot`] routes a formation).
+    pub(super) route_per: Vec<RouteMap>,
+    /// Whether `routes` came from the per-robot fields this step (their robots keep their
+    /// cohesion).
+    pub(super) routed_per_robot: bool,
+    /// The points the per-robot fields draw ([`super::route`]'s `walls`), and the memory
+    /// revision they were taken at.
+    pub(super) route_walls: (Option<u64>, Vec<Vector>),
+    /// Scratch grid for `route_walls`.
+    pub(super) route_walls_grid: crate::grid::CellGrid,
     /// What the routing field said to each robot this step (robot order; empty without it).
     pub(super) routes: Vec<Option<super::route::Steer>>,
     /// The sectors of f_obs this step ([`super::RouteParams::sectors`]; 0: the sum of eq. 13).
@@ -182,6 +193,10 @@ impl SphController {
             terms: Vec::new(),
             isa: Isa::detect(),
             route: RouteMap::default(),
+            route_per: Vec::new(),
+            routed_per_robot: false,
+            route_walls: (None, Vec::new()),
+            route_walls_grid: crate::grid::CellGrid::new(),
             routes: Vec::new(),
             sectors: 0,
         };
@@ -368,6 +383,9 @@ impl Controller for SphController {
         }
         self.memory.clear();
         self.route.clear();
+        self.route_per.clear();
+        self.routed_per_robot = false;
+        self.route_walls.0 = None;
         self.routes.clear();
         self.point_grid_on = false;
         self.points_rev = None;

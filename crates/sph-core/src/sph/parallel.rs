@@ -142,6 +142,11 @@ impl SphController {
     /// every robot's cell not yet known (each cell once, in parallel), then each robot's
     /// steering, which only reads the field.
     fn refresh_route_par(&mut self, obs: &Observation<'_>) {
+        if matches!(obs.targets, crate::controller::Targets::PerRobot(_)) {
+            // Each robot has a field of its own: steered in robot order, as in the serial step.
+            self.refresh_route(obs);
+            return;
+        }
         let Some(rp) = self.update_route(obs) else { return };
         let (route, centres) = (&self.route, &self.centres);
         let mut unknown: Vec<usize> = (0..self.n)

@@ -503,7 +503,8 @@ impl SphController {
             order,
             centres: &self.centres,
             velocity: &self.velocity,
-            routes: &self.routes,
+            // Per-robot fields leave every robot its cohesion (`RouteParams::per_robot`).
+            routes: if self.routed_per_robot { &[] } else { &self.routes },
             px: &self.scratch.pos_x,
             py: &self.scratch.pos_y,
             params: &self.params,

@@ -9,6 +9,7 @@ use crate::math::{Real, Vector, clamp_norm, sqrt};
 use super::controller::{ForceTerms, PrevTerms, SphController};
 use super::options::{Damping, NeighborSearch};
 use super::params::CirculationParams;
+use super::route::RouteMap;
 
 /// `hits` flag: the tracking-gap detector (eq. 12) fired.
 const HIT_COLLISION: u8 = 1;
@@ -359,7 +360,7 @@ impl SphController {
             pressure,
             sph: Vector::new(f[0], f[1]) * swarm,
             repulsion: Vector::new(f[2], f[3]) * (p.k_rep * swarm),
-            position: self.pull(obs, i, target, reference) * p.k_p - damped * p.k_d,
+            position: self.pull(i, target, reference) * p.k_p - damped * p.k_d,
             obstacle: if point_side {
                 self.obstacle_gain(self.scratch.obstacle_x[a], self.scratch.obstacle_y[a])
             } else if p.detector.enabled {
@@ -410,54 +411,125 @@ impl SphController {
     /// ([`super::RouteParams`]) the field's direction at the travel distance where the
     /// straight way is blocked.
     #[inline(always)]
-    fn pull(&self, obs: &Observation<'_>, i: usize, target: Vector, reference: Vector) -> Vector {
-        match (&self.params.route, &obs.targets) {
-            (Some(_), Targets::Single(_)) => match self.routes.get(i).copied().flatten() {
-                Some(st) => st.dir * st.travel,
-                None => target - reference,
-            },
-            _ => target - reference,
+    fn pull(&self, i: usize, target: Vector, reference: Vector) -> Vector {
+        match self.routes.get(i).copied().flatten() {
+            Some(st) => st.dir * st.travel,
+            None => target - reference,
         }
     }
 
-    /// Rebuild the routing field ([`super::RouteParams`]) when it is due; one goal only.
+    /// Rebuild the routing field ([`super::RouteParams`]) when it is due, and steer every
+    /// active robot by it (one goal) or by its own target's field (per-robot targets).
     #[inline(always)]
     pub(super) fn refresh_route(&mut self, obs: &Observation<'_>) {
         let Some(rp) = self.update_route(obs) else { return };
         for i in 0..self.n {
-            let st = if obs.is_active(i) { self.route.steer(&rp, self.centres[i]) } else { None };
+            let st = if !obs.is_active(i) {
+                None
+            } else if self.routed_per_robot {
+                self.route_per[i].steer_lazy(&rp, self.centres[i])
+            } else {
+                self.route.steer(&rp, self.centres[i])
+            };
             self.routes.push(st);
         }
     }
 
     /// The part of [`Self::refresh_route`] before the robots are steered: the parameters if
-    /// they are to be (the field has a drawn cell), with `routes` cleared.
+    /// they are to be (some field has a drawn cell), with `routes` cleared.
     pub(super) fn update_route(&mut self, obs: &Observation<'_>) -> Option<super::RouteParams> {
         self.sectors = 0;
         self.routes.clear();
-        let (Some(rp), Targets::Single(goal)) = (&self.params.route, &obs.targets) else { return None };
-        if !rp.enabled {
-            return None;
-        }
-        self.sectors = rp.sectors;
+        self.routed_per_robot = false;
+        let rp = match &self.params.route {
+            Some(rp) if rp.enabled => *rp,
+            _ => return None,
+        };
         let clearing = self.params.detector.clearing.is_some();
         let ws = self.memory.witnesses();
         let pts = self.memory.points();
+        let rev = self.memory.revision();
         // Visits are where robots have been: the measured poses, not a prediction that runs
         // into the wall ahead.
         let measured = obs.measured_poses();
-        let robots = (0..self.n).filter(|&i| obs.is_active(i)).map(|i| measured[i].position);
-        self.route.update(
-            rp,
-            *goal,
-            obs.workspace,
-            self.memory.revision(),
-            pts,
-            |k| !clearing || ws[k].is_some(),
-            robots,
-        );
-        let rp = *rp;
-        self.route.any_blocked().then_some(rp)
+        let active = |i: &usize| obs.is_active(*i);
+        let robots = (0..self.n).filter(active).map(|i| measured[i].position);
+        match &obs.targets {
+            Targets::Single(goal) => {
+                self.sectors = rp.sectors;
+                self.route.update(
+                    &rp,
+                    *goal,
+                    obs.workspace,
+                    rev,
+                    pts,
+                    |k| !clearing || ws[k].is_some(),
+                    robots.clone(),
+                    robots,
+                    false,
+                );
+                self.route.any_blocked().then_some(rp)
+            }
+            Targets::PerRobot(targets) => {
+                if !rp.per_robot {
+                    self.route_per.clear();
+                    return None;
+                }
+                // n fields of one grid's size: past `max_cells` in all, the pulls stay straight.
+                // The grid is judged before any is built, from what it must cover.
+                let mut count = 0usize;
+                let (mut lo, mut hi) = (Vector::repeat(Real::MAX), Vector::repeat(Real::MIN));
+                for i in (0..self.n).filter(active) {
+                    count += 1;
+                    for q in [measured[i].position, targets[i]] {
+                        lo = lo.inf(&q);
+                        hi = hi.sup(&q);
+                    }
+                }
+                let span = |a: Real, b: Real| ((b - a + 2.0 * rp.margin) / rp.cell) as usize + 2;
+                let cells = if count == 0 { 0 } else { span(lo.x, hi.x).saturating_mul(span(lo.y, hi.y)) };
+                if cells.saturating_mul(count) > rp.max_cells as usize {
+                    self.route_per.clear();
+                    return None;
+                }
+                self.route_per.resize_with(self.n, RouteMap::default);
+                if self.route_walls.0 != Some(rev) {
+                    let blocking = |k: usize| !clearing || ws[k].is_some();
+                    super::route::walls(
+                        pts,
+                        blocking,
+                        rp.join,
+                        &mut self.route_walls_grid,
+                        &mut self.route_walls.1,
+                    );
+                    self.route_walls.0 = Some(rev);
+                }
+                let walls = &self.route_walls.1;
+                let mut any = false;
+                for i in (0..self.n).filter(active) {
+                    let own = core::iter::once(measured[i].position);
+                    self.route_per[i].update(
+                        &rp,
+                        targets[i],
+                        obs.workspace,
+                        rev,
+                        walls,
+                        |_| true,
+                        robots.clone(),
+                        own,
+                        true,
+                    );
+                    // The points may widen a grid past the estimate: checked again as built.
+                    if self.route_per[i].cells().saturating_mul(count) > rp.max_cells as usize {
+                        self.route_per.clear();
+                        return None;
+                    }
+                    any |= self.route_per[i].any_blocked();
+                }
+                self.routed_per_robot = any;
+                any.then_some(rp)
+            }
+        }
     }
 
     /// The conversion (eq. 15) of every robot's velocity state, in a loop of its own: it

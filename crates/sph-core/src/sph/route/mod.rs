@@ -1,165 +1,15 @@
 //! Extension: routing round the inferred walls ([`RouteParams`]): a distance field from the goal
-//! over a coarse grid of what the gap points have revealed, shared by the swarm.
+//! over a coarse grid of what the gap points have revealed, shared by the swarm (one field per
+//! robot for per-robot targets).
 
 use alloc::vec::Vec;
 
 use crate::controller::Workspace;
-use crate::error::{CoreError, check};
 use crate::math::{Real, Vector, sqrt};
 
-/// Extension: route the goal pull round the walls the swarm has found (one goal only).
-///
-/// **What.** The swarm shares a grid of side `cell` over the goal, the robots and the points:
-/// - *blocked*: every cell whose centre lies within `inflate` of a gap point (a point with a
-///   witness, [`crate::detector::ClearingParams`]; every point without clearing), or of the
-///   segment joining two gap points less than `join` apart;
-/// - *visited*: every cell whose centre a robot's body centre has come within half a cell of;
-/// - unknown space is free, but a step onto a cell no robot has visited costs `unknown_cost`
-///   times more, so the field prefers the ways robots have taken.
-///
-/// The travel cost from the goal to every cell is found by Dijkstra's method over the
-/// 8-connected grid (orthogonal step 5, diagonal 7, no corner cutting), rebuilt when the points
-/// or the visited cells changed, at most every `refresh` cycles. A robot whose
-/// straight run of cells to the goal crosses a blocked cell is *routed*: its eq. 7 pull aims at
-/// the cell `lookahead` steps down the field, with the magnitude eq. 7 gives at its travel
-/// cost (in metres; an unvisited cell counts `unknown_cost` times its length). A routed robot
-/// whose travel cost exceeds `cohesion_detour` times its straight distance loses its negative
-/// pressure (`no_cohesion_when_routed`): a way round a pillar the swarm has taken keeps it, a
-/// way out through space no robot has crossed does not. With the field on, f_obs is the
-/// nearest point per sector (`sectors`).
-///
-/// **Why.** The points repel locally, so a swarm that entered a chamber whose exit lies away
-/// from the goal rests in it: the goal pull and the points balance, and no local term turns it
-/// back. The field says where the way round what the swarm has found begins, and the visits say
-/// where robots have already been (a straggler is led back along the way the others left). The swarm's cohesion would pull a robot behind an inferred
-/// wall towards the crowd on the other side, into the wall. It uses the points and the robots'
-/// own positions, never the obstacles. Measured in `docs/extensions.md` §9.
-///
-/// Stagnation points (no witness) are left off the grid: they mark where robots hovered.
-/// Per-robot targets (a formation) keep the straight pull and the sum of eq. 13.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
-pub struct RouteParams {
-    /// Whether the field is used (`false`: the straight pull, as without routing, so a scenario
-    /// file can switch it off). Default true.
-    pub enabled: bool,
-    /// Grid cell side, m. Default 0.02 (under a robot radius, so a passage a robot fits
-    /// through keeps a free cell).
-    pub cell: Real,
-    /// Radius round a gap point within which cells are blocked, m. Default 0.03 (points up to
-    /// 6 cm apart along a wall close it).
-    pub inflate: Real,
-    /// Two gap points closer than this are joined by a blocked segment, m. Default 0.09 (two
-    /// robot diameters: a wall the swarm touched about every robot width is closed; a gap its
-    /// crowd filled with points reopens where robots walk through it, `visits_open`).
-    pub join: Real,
-    /// Free margin of the grid round the goal, the robots and the points, m. Default 0.3.
-    pub margin: Real,
-    /// Least number of cycles between two rebuilds. Default 5 (0.5 s at Δt = 0.1 s).
-    pub refresh: u32,
-    /// Cost factor of a step onto a cell no robot has stood on (dimensionless, ≥ 1): the field
-    /// prefers the ways robots have taken. Default 4.
-    pub unknown_cost: u32,
-    /// With the field on, f_obs comes from the nearest acting point in each of this many equal
-    /// sectors round the robot (at most 32), instead of the sum of eq. 13 over every point; 0:
-    /// the sum. Default 16 (22.5° sectors).
-    ///
-    /// Why: eq. 13 sums over every point in the wide kernel's support, so a wall repels by how
-    /// often it was hit, and the points a crowd leaves round a passage come to outweigh the goal
-    /// pull and hold the robots that come later. The nearest point per direction makes the
-    /// repulsion follow where the inferred obstacles are, which is all it has to do once the
-    /// field, not the accumulation of points, takes the swarm out of pockets.
-    pub sectors: u32,
-    /// Whether a routed robot gets no negative pressure (no SPH cohesion): the swarm beyond an
-    /// inferred wall does not pull it into the wall. Default true.
-    pub no_cohesion_when_routed: bool,
-    /// A routed robot loses its cohesion only if its travel cost exceeds its straight distance
-    /// to the goal by this factor (dimensionless, ≥ 1): a detour round a pillar along the way
-    /// the swarm took keeps the swarm together, a way out of a chamber does not. Default 1.2.
-    pub cohesion_detour: Real,
-    /// Cells down the field the pull aims at. Default 8 (0.16 m at the default cell).
-    pub lookahead: u32,
-    /// Largest grid, cells; a larger one is not built and the pull stays straight. Default
-    /// 4,000,000 (16 MB of grid).
-    pub max_cells: u32,
-    /// Whether a cell a robot has visited is open whatever the points drawn round it say.
-    /// Default true.
-    ///
-    /// Why: no obstacle can be where a robot's body centre has been, so the points a crowd
-    /// leaves in a passage it walked through no longer close it. Visits are taken from the
-    /// measured poses ([`crate::controller::Observation::measured_poses`]): a latency
-    /// compensator's prediction runs into the wall ahead and would open the wall's cells.
-    pub visits_open: bool,
-    /// Whether a routed robot whose way to its aim runs over visited cells only loses the part
-    /// of f_obs that opposes its pull. Default true.
-    ///
-    /// Why: the robots have walked that way, so what repels against it is the points round a
-    /// passage, not an obstacle in it; a routed robot heading into cells no robot has entered
-    /// keeps the whole of f_obs, which guards it where the field may be wrong.
-    pub yield_on_known_way: bool,
-    /// Whether the pull aims at the farthest of the `lookahead` cells down the field that the
-    /// robot's cell sees in a straight run of open cells, rather than at the last of them.
-    /// Default true.
-    ///
-    /// Why: round the end of a wall the last cell lies behind the wall's end, and a pull
-    /// towards it drives the robot into the end it is meant to pass.
-    pub aim_in_sight: bool,
-    /// Whether the field is drawn again without the joins when it shuts a robot in: when no
-    /// cell within three of an active robot's body has a way to the goal (the neighbourhood a
-    /// robot pressed into the blocked rim already starts from), the points alone are drawn,
-    /// each inflated by `inflate`. Default true.
-    ///
-    /// Why: the generated fields are solvable, so a robot the field shuts in means the joins
-    /// have closed a real passage. At a narrow gap (0.08–0.12 m) the points of the robots
-    /// pressed at its two edges lie about 0.06 m apart, within `join`, and the robots between
-    /// two walls then get the straight pull and press on the wall nearest the goal. Fields whose
-    /// inferred walls leave every robot a way out are unchanged to the bit.
-    pub reopen_when_enclosed: bool,
-}
+mod params;
 
-impl Default for RouteParams {
-    fn default() -> Self {
-        RouteParams {
-            enabled: true,
-            sectors: 16,
-            cell: 0.02,
-            inflate: 0.03,
-            join: 0.09,
-            unknown_cost: 4,
-            no_cohesion_when_routed: true,
-            cohesion_detour: 1.2,
-            margin: 0.3,
-            refresh: 5,
-            lookahead: 8,
-            max_cells: 4_000_000,
-            visits_open: true,
-            yield_on_known_way: true,
-            aim_in_sight: true,
-            reopen_when_enclosed: true,
-        }
-    }
-}
-
-impl RouteParams {
-    /// Reject non-finite or out-of-range values, naming the field.
-    pub fn validate(&self) -> Result<(), CoreError> {
-        check(
-            "route.sectors",
-            self.sectors as Real,
-            self.sectors <= super::obstacle::MAX_SECTORS as u32,
-            "0 to 32",
-        )?;
-        check("route.cell", self.cell, self.cell > 0.0, "> 0 m")?;
-        check("route.inflate", self.inflate, self.inflate >= 0.0, ">= 0 m")?;
-        check("route.join", self.join, self.join >= 0.0, ">= 0 m")?;
-        check("route.margin", self.margin, self.margin >= 0.0, ">= 0 m")?;
-        check("route.lookahead", self.lookahead as Real, self.lookahead >= 1, ">= 1 cell")?;
-        check("route.unknown_cost", self.unknown_cost as Real, self.unknown_cost >= 1, ">= 1")?;
-        check("route.cohesion_detour", self.cohesion_detour, self.cohesion_detour >= 1.0, ">= 1")?;
-        check("route.max_cells", self.max_cells as Real, self.max_cells >= 1, ">= 1 cell")
-    }
-}
+pub use params::RouteParams;
 
 /// Travel cost of an orthogonal step.
 const ORTH: u32 = 5;
@@ -246,6 +96,10 @@ pub(super) struct RouteMap {
     sources: Vec<Vector>,
     /// The drawn sources' cell grid (side `join`), to find the pairs to join.
     joins: crate::grid::CellGrid,
+    /// Whether the travel costs of the last rebuild are still to be found (a `lazy` update).
+    unsolved: bool,
+    /// The steered bodies of the last lazy rebuild, m (the reopening's test).
+    watched: Vec<Vector>,
     /// The workspace the field was built for (cells outside it are closed).
     workspace: Option<Workspace>,
     /// The cells whose centres lie in the workspace: `(i_lo, j_lo, i_hi, j_hi)`, inclusive.
@@ -268,10 +122,17 @@ impl RouteMap {
         self.builds
     }
 
+    /// Cells of the grid (0 before the first update).
+    pub(super) fn cells(&self) -> usize {
+        self.nx * self.ny
+    }
+
     /// Mark the cells under the robots' bodies as visited, and rebuild the field if the points
     /// changed or a visit changed a cell's cost (at most every `refresh` cycles), the goal or
     /// the workspace moved, or the grid had to grow. `points` with `blocking(k)` true are drawn;
-    /// `bodies` are the body centres of the active robots; the field never leaves `workspace`.
+    /// `bodies` are the body centres of the active robots; `steered` those of the robots the
+    /// field steers (whom it must not shut in, `reopen_when_enclosed`); the field never leaves
+    /// `workspace`. A `lazy` field leaves its travel costs to [`RouteMap::steer_lazy`].
     #[allow(clippy::too_many_arguments)]
     pub(super) fn update(
         &mut self,
@@ -282,6 +143,8 @@ impl RouteMap {
         points: &[Vector],
         blocking: impl Fn(usize) -> bool,
         bodies: impl Iterator<Item = Vector> + Clone,
+        steered: impl Iterator<Item = Vector>,
+        lazy: bool,
     ) {
         if self.disabled {
             return;
@@ -330,7 +193,7 @@ impl RouteMap {
         if redraw {
             self.draw(p, &sources);
         }
-        let changed = self.close(p);
+        let changed = self.close(p, goal);
         self.sources = sources;
         if changed || moved || self.los.len() != self.nx * self.ny {
             self.forget_sight();
@@ -351,15 +214,53 @@ impl RouteMap {
             None => (i32::MIN, i32::MIN, i32::MAX, i32::MAX),
         };
         self.goal_cell = self.index_of(goal);
+        if lazy {
+            // The reopening's test is the one at this rebuild, whenever the costs are found.
+            self.unsolved = true;
+            self.watched.clear();
+            self.watched.extend(steered);
+        } else {
+            self.solve_field(p, steered);
+        }
+    }
+
+    /// The travel costs from the goal, and the reopening of `reopen_when_enclosed` if the
+    /// field shuts one of `steered` in.
+    fn solve_field(&mut self, p: &RouteParams, steered: impl Iterator<Item = Vector>) {
+        self.unsolved = false;
         self.solve(p.unknown_cost);
-        if p.reopen_when_enclosed && p.join > 0.0 && self.encloses(bodies) {
+        if p.reopen_when_enclosed && p.join > 0.0 && self.encloses(steered) {
             let sources = core::mem::take(&mut self.sources);
             self.draw(&RouteParams { join: 0.0, ..*p }, &sources);
             self.sources = sources;
-            self.close(p);
+            self.close(p, self.goal);
             self.forget_sight();
             self.solve(p.unknown_cost);
         }
+    }
+
+    /// [`RouteMap::steer`] for a field updated `lazy`: the travel costs are found only once a
+    /// robot's straight way is blocked, with the reopening's test on the bodies of the last
+    /// rebuild. The same answer as an eager field: the reopening only frees cells, so a way
+    /// that is clear before it stays clear.
+    pub(super) fn steer_lazy(&mut self, p: &RouteParams, q: Vector) -> Option<Steer> {
+        if !self.any_blocked {
+            return None;
+        }
+        if let Some(at) = self.unknown_sight(q) {
+            self.learn_sight(at);
+        }
+        let (i, j) = self.cell_of(q)?;
+        let at = self.flat(i, j)?;
+        if self.los[at] == LOS_CLEAR {
+            return None;
+        }
+        if self.unsolved {
+            let watched = core::mem::take(&mut self.watched);
+            self.solve_field(p, watched.iter().copied());
+            self.watched = watched;
+        }
+        self.steer(p, q)
     }
 
     /// Forget every cell's straight-run test (the blocked cells or the grid changed).
@@ -406,14 +307,20 @@ impl RouteMap {
         self.joins = joins;
     }
 
-    /// Close the drawn cells (but the visited ones, with `visits_open`); returns whether any
-    /// cell changed.
-    fn close(&mut self, p: &RouteParams) -> bool {
+    /// Close the drawn cells (but the visited ones, with `visits_open`, and those whose centres
+    /// lie within `inflate` of the goal); returns whether any cell changed.
+    fn close(&mut self, p: &RouteParams, goal: Vector) -> bool {
         let mut changed = self.blocked.len() != self.drawn.len();
         self.blocked.resize(self.drawn.len(), false);
         let mut any = false;
-        for ((b, &d), &v) in self.blocked.iter_mut().zip(&self.drawn).zip(&self.visited) {
-            let c = d && !(p.visits_open && v);
+        let (origin, cell, nx, r2) = (self.origin, self.cell, self.nx.max(1), p.inflate * p.inflate);
+        let at_goal = |idx: usize| {
+            let c =
+                origin + Vector::new(((idx % nx) as Real + 0.5) * cell, ((idx / nx) as Real + 0.5) * cell);
+            (c - goal).norm_squared() <= r2
+        };
+        for (idx, ((b, &d), &v)) in self.blocked.iter_mut().zip(&self.drawn).zip(&self.visited).enumerate() {
+            let c = d && !(p.visits_open && v) && !at_goal(idx);
             changed |= *b != c;
             *b = c;
             any |= c;
@@ -723,4 +630,32 @@ impl RouteMap {
 /// ⌊x⌋ (nalgebra's, which uses libm without std).
 fn floor(x: Real) -> Real {
     nalgebra::ComplexField::floor(x)
+}
+
+/// The gap points (`blocking(k)`) with another gap point closer than `join`, into `out`: what
+/// the per-robot fields draw ([`RouteParams::per_robot`]). `grid` is scratch.
+pub(super) fn walls(
+    points: &[Vector],
+    blocking: impl Fn(usize) -> bool + Copy,
+    join: Real,
+    grid: &mut crate::grid::CellGrid,
+    out: &mut Vec<Vector>,
+) {
+    out.clear();
+    if join <= 0.0 {
+        return;
+    }
+    grid.build(points, join, blocking);
+    let order = grid.order();
+    for (k, c) in points.iter().enumerate().filter(|&(k, _)| blocking(k)) {
+        let near = grid.candidate_ranges(c).into_iter().any(|(lo, hi)| {
+            order[lo as usize..hi as usize].iter().any(|&m| {
+                let m = m as usize;
+                m != k && (points[m] - c).norm_squared() < join * join
+            })
+        });
+        if near {
+            out.push(*c);
+        }
+    }
 }
