@@ -158,7 +158,7 @@ fn blocked_targets_are_the_unreachable_ones() {
     let boxed = Scenario::builtin("formation_square_blocked").unwrap();
     let truth = FormationTargets::new(&boxed, boxed.formation.as_ref().unwrap(), "box").unwrap();
     let mut moved = 0;
-    for seed in 0..3 {
+    for seed in 0..6 {
         let f = run(&boxed, ControllerKind::SphObs, seed).formation.unwrap();
         for m in &f.relocated_targets {
             assert!(!truth.reachable[m.target], "seed {seed}: moved reachable target {m:?}");
@@ -169,7 +169,7 @@ fn blocked_targets_are_the_unreachable_ones() {
         }
         moved += f.relocated_targets.len();
     }
-    assert!(moved >= 5, "{moved} box targets moved over three trials");
+    assert!(moved >= 10, "{moved} box targets moved over six trials");
     let pocket = Scenario::builtin("formation_square_pocket").unwrap();
     for seed in 0..2 {
         let f = run(&pocket, ControllerKind::SphObs, seed).formation.unwrap();
