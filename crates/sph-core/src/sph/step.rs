@@ -445,91 +445,87 @@ impl SphController {
             Some(rp) if rp.enabled => *rp,
             _ => return None,
         };
-        let clearing = self.params.detector.clearing.is_some();
-        let ws = self.memory.witnesses();
-        let pts = self.memory.points();
-        let rev = self.memory.revision();
-        // Visits are where robots have been: the measured poses, not a prediction that runs
-        // into the wall ahead.
-        let measured = obs.measured_poses();
-        let active = |i: &usize| obs.is_active(*i);
-        let robots = (0..self.n).filter(active).map(|i| measured[i].position);
         match &obs.targets {
             Targets::Single(goal) => {
                 self.sectors = rp.sectors;
+                // Visits are where robots have been: the measured poses, not a prediction that
+                // runs into the wall ahead.
+                let measured = obs.measured_poses();
+                let robots = (0..self.n).filter(|&i| obs.is_active(i)).map(|i| measured[i].position);
+                let blocking = drawn_points(self.params.detector.clearing.is_some(), self.memory.witnesses());
+                let (pts, rev) = (self.memory.points(), self.memory.revision());
                 self.route.update(
                     &rp,
                     *goal,
                     obs.workspace,
                     rev,
                     pts,
-                    |k| !clearing || ws[k].is_some(),
+                    blocking,
                     robots.clone(),
                     robots,
                     false,
                 );
                 self.route.any_blocked().then_some(rp)
             }
-            Targets::PerRobot(targets) => {
-                if !rp.per_robot {
-                    self.route_per.clear();
-                    return None;
-                }
-                // n fields of one grid's size: past `max_cells` in all, the pulls stay straight.
-                // The grid is judged before any is built, from what it must cover.
-                let mut count = 0usize;
-                let (mut lo, mut hi) = (Vector::repeat(Real::MAX), Vector::repeat(Real::MIN));
-                for i in (0..self.n).filter(active) {
-                    count += 1;
-                    for q in [measured[i].position, targets[i]] {
-                        lo = lo.inf(&q);
-                        hi = hi.sup(&q);
-                    }
-                }
-                let span = |a: Real, b: Real| ((b - a + 2.0 * rp.margin) / rp.cell) as usize + 2;
-                let cells = if count == 0 { 0 } else { span(lo.x, hi.x).saturating_mul(span(lo.y, hi.y)) };
-                if cells.saturating_mul(count) > rp.max_cells as usize {
-                    self.route_per.clear();
-                    return None;
-                }
-                self.route_per.resize_with(self.n, RouteMap::default);
-                if self.route_walls.0 != Some(rev) {
-                    let blocking = |k: usize| !clearing || ws[k].is_some();
-                    super::route::walls(
-                        pts,
-                        blocking,
-                        rp.join,
-                        &mut self.route_walls_grid,
-                        &mut self.route_walls.1,
-                    );
-                    self.route_walls.0 = Some(rev);
-                }
-                let walls = &self.route_walls.1;
-                let mut any = false;
-                for i in (0..self.n).filter(active) {
-                    let own = core::iter::once(measured[i].position);
-                    self.route_per[i].update(
-                        &rp,
-                        targets[i],
-                        obs.workspace,
-                        rev,
-                        walls,
-                        |_| true,
-                        robots.clone(),
-                        own,
-                        true,
-                    );
-                    // The points may widen a grid past the estimate: checked again as built.
-                    if self.route_per[i].cells().saturating_mul(count) > rp.max_cells as usize {
-                        self.route_per.clear();
-                        return None;
-                    }
-                    any |= self.route_per[i].any_blocked();
-                }
-                self.routed_per_robot = any;
-                any.then_some(rp)
+            Targets::PerRobot(targets) => self.update_route_per(obs, rp, targets),
+        }
+    }
+
+    /// [`Self::update_route`] for per-robot targets ([`super::RouteParams::per_robot`]): one field
+    /// per active robot from its own target, over the walls among the gap points.
+    fn update_route_per(
+        &mut self,
+        obs: &Observation<'_>,
+        rp: super::RouteParams,
+        targets: &[Vector],
+    ) -> Option<super::RouteParams> {
+        if !rp.per_robot {
+            self.route_per.clear();
+            return None;
+        }
+        let measured = obs.measured_poses();
+        let active = |i: &usize| obs.is_active(*i);
+        // n fields of one grid's size: past `max_cells` in all, the pulls stay straight.
+        // The grid is judged before any is built, from what it must cover.
+        let mut count = 0usize;
+        let (mut lo, mut hi) = (Vector::repeat(Real::MAX), Vector::repeat(Real::MIN));
+        for i in (0..self.n).filter(active) {
+            count += 1;
+            for q in [measured[i].position, targets[i]] {
+                lo = lo.inf(&q);
+                hi = hi.sup(&q);
             }
         }
+        let span = |a: Real, b: Real| ((b - a + 2.0 * rp.margin) / rp.cell) as usize + 2;
+        let cells = if count == 0 { 0 } else { span(lo.x, hi.x).saturating_mul(span(lo.y, hi.y)) };
+        if cells.saturating_mul(count) > rp.max_cells as usize {
+            self.route_per.clear();
+            return None;
+        }
+        self.route_per.resize_with(self.n, RouteMap::default);
+        let rev = self.memory.revision();
+        if self.route_walls.0 != Some(rev) {
+            let blocking = drawn_points(self.params.detector.clearing.is_some(), self.memory.witnesses());
+            let pts = self.memory.points();
+            super::route::walls(pts, blocking, rp.join, &mut self.route_walls_grid, &mut self.route_walls.1);
+            self.route_walls.0 = Some(rev);
+        }
+        let walls = &self.route_walls.1;
+        let robots = (0..self.n).filter(active).map(|i| measured[i].position);
+        let mut any = false;
+        for i in (0..self.n).filter(active) {
+            let own = core::iter::once(measured[i].position);
+            let map = &mut self.route_per[i];
+            map.update(&rp, targets[i], obs.workspace, rev, walls, |_| true, robots.clone(), own, true);
+            // The points may widen a grid past the estimate: checked again as built.
+            if map.cells().saturating_mul(count) > rp.max_cells as usize {
+                self.route_per.clear();
+                return None;
+            }
+            any |= map.any_blocked();
+        }
+        self.routed_per_robot = any;
+        any.then_some(rp)
     }
 
     /// The conversion (eq. 15) of every robot's velocity state, in a loop of its own: it
@@ -634,4 +630,10 @@ impl SphController {
             })
         })
     }
+}
+
+/// Which memory points the routing fields draw: the gap points (those with a witness) with
+/// free-space clearing on, every point without it.
+fn drawn_points(clearing: bool, witnesses: &[Option<Vector>]) -> impl Fn(usize) -> bool + Copy + '_ {
+    move |k| !clearing || witnesses[k].is_some()
 }
