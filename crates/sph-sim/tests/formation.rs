@@ -162,14 +162,17 @@ fn blocked_targets_are_the_unreachable_ones() {
         let f = run(&boxed, ControllerKind::SphObs, seed).formation.unwrap();
         for m in &f.relocated_targets {
             assert!(!truth.reachable[m.target], "seed {seed}: moved reachable target {m:?}");
+            // Outside the box by 0.01 m: a robot pressed on the box stands within 0.0125 m of
+            // it, inside the tolerance (0.0225 m).
             assert!(
-                m.to[0] < 0.75 - 0.02 || m.to[1] > 0.62 + 0.02 || m.to[1] < 0.26 - 0.02,
+                m.to[0] < 0.75 - 0.01 || m.to[1] > 0.62 + 0.01 || m.to[1] < 0.26 - 0.01,
                 "{m:?} is in the box"
             );
         }
         moved += f.relocated_targets.len();
     }
-    assert!(moved >= 10, "{moved} box targets moved over six trials");
+    // Seeds 0–5 move 20: five in each of four trials; the other two succeed with none moved.
+    assert!(moved >= 15, "{moved} box targets moved over six trials");
     let pocket = Scenario::builtin("formation_square_pocket").unwrap();
     for seed in 0..2 {
         let f = run(&pocket, ControllerKind::SphObs, seed).formation.unwrap();

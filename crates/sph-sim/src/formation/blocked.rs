@@ -7,21 +7,26 @@
 //! which targets those are; the controller's collision points tell it.
 //!
 //! **The rule.** At every solve of the assignment ([`super::REASSIGN_EVERY`] cycles, 1 s),
-//! robot `i` with target `t` counts one *held* solve when all of these hold:
+//! target `t` counts one *held* solve when no robot's centre has been near it (in its cell of
+//! known free space or the eight around it: a place a robot stood next to is reachable) and
+//! some robot `i`, whichever target it has, is a *witness*:
 //! - it is farther than the tolerance plus a robot radius from `t` (a target the robot can
 //!   hold from where it stands is not blocked) and within [`BLOCK_REACH_M`] of it;
 //! - it moved less than [`HELD_MOVE_M`] since the last solve;
 //! - a collision point lies within [`CONTACT_REACH_M`] of it, within 60° of the way to `t`;
-//! - no other robot's body is in that way (a robot held by a neighbour is not held by the
-//!   obstacle).
+//! - no other robot's centre lies within 60° of that way and across it (a robot held by a
+//!   neighbour is not held by the obstacle; a neighbour beside it holds nothing).
 //!
-//! After [`HELD_SOLVES`] held solves in a row with the same target, `t` is *blocked*: it moves
-//! to the free place nearest the robot, searched on rings round `t` out to [`SEARCH_RADIUS_M`]:
-//! a place some robot's centre has been (known free space: beyond the contact nothing is
-//! known), inside the field by a robot radius, at least the shape's spacing (clamped to two to
-//! three robot radii) from every other target and from every blocked target's first place, and
-//! at least [`CONTACT_REACH_M`] from every collision point. Where no place is free, the target
-//! stays and the test runs again at the next solve. A blocked target stays moved for the rest of the run.
+//! The witness need not be the robot given `t`: that robot is often held farther back,
+//! behind the robots pressed against the obstacle in front of `t`.
+//!
+//! After [`HELD_SOLVES`] held solves in a row, `t` is *blocked*: it moves to the free place
+//! nearest the witness, searched on rings round `t` out to [`SEARCH_RADIUS_M`]: a place some
+//! robot's centre has been (known free space: beyond the contact nothing is known), inside the
+//! field by a robot radius, at least the shape's spacing (clamped to two to three robot radii)
+//! from every other target and from every blocked target's first place, and at least
+//! [`CONTACT_REACH_M`] from every collision point. Where no place is free, the target stays and
+//! the test runs again at the next solve. A blocked target stays moved for the rest of the run.
 //!
 //! The evaluator is not told: it keeps judging the shape's own targets by the true geometry.
 //! A controller that records no points (`rvo-assign`, `bound`, `sph`) never blocks a target.
@@ -91,8 +96,8 @@ pub struct BlockedRule {
     tolerance: Real,
     /// Each robot's position at the last solve, m.
     last: Vec<Vector>,
-    /// Each robot's held solves in a row, and the target they were counted for.
-    held: Vec<(u8, usize)>,
+    /// Each target's held solves in a row.
+    held: Vec<u8>,
     /// The targets moved so far, in order.
     moved: Vec<Relocation>,
     /// Cells ([`VISIT_CELL_M`]) some robot's centre has been in.
@@ -135,52 +140,66 @@ impl BlockedRule {
         &self.moved
     }
 
-    /// Apply the rule at a solve (control cycle `cycle`): robots at `positions` (m), robot `i`
-    /// with target `assignment[i]` of `targets` (m, moved in place), collision `points` (m).
-    /// Returns how many targets moved; 0, with nothing changed, for an `assignment` that is
-    /// not one target index per robot.
+    /// Apply the rule at a solve (control cycle `cycle`): robots at `positions` (m), the
+    /// shape's `targets` (m, moved in place), collision `points` (m). Returns how many targets
+    /// moved.
     pub fn apply(
         &mut self,
         cycle: u64,
         positions: &[Vector],
-        assignment: &[usize],
         targets: &mut [Vector],
         points: &[Vector],
     ) -> usize {
         let n = positions.len();
-        if assignment.len() != n || assignment.iter().any(|&j| j >= targets.len()) {
-            return 0;
-        }
-        if self.last.len() != n {
+        if self.last.len() != n || self.held.len() != targets.len() {
             self.last = positions.to_vec();
-            self.held = vec![(0, usize::MAX); n];
+            self.held = vec![0; targets.len()];
             return 0;
         }
+        // The robots held since the last solve, each with the points of its own contacts.
+        let c2 = CONTACT_REACH_M * CONTACT_REACH_M;
+        let still: Vec<(usize, Vec<Vector>)> = (0..n)
+            .filter(|&i| (positions[i] - self.last[i]).norm() < HELD_MOVE_M)
+            .filter_map(|i| {
+                let own: Vec<Vector> =
+                    points.iter().filter(|p| (*p - positions[i]).norm_squared() <= c2).copied().collect();
+                (!own.is_empty()).then_some((i, own))
+            })
+            .collect();
         let mut count = 0;
-        for i in 0..n {
-            let j = assignment[i];
-            let (x, t) = (positions[i], targets[j]);
-            let moved = (x - self.last[i]).norm();
-            let blocked_now = !self.moved.iter().any(|m| m.target == j)
-                && moved < HELD_MOVE_M
-                && held_short(x, t, self.tolerance, points)
-                && !robot_in_the_way(i, positions, t);
-            self.held[i] = match (blocked_now, self.held[i]) {
-                (false, _) => (0, j),
-                (true, (k, prev)) if prev == j => (k.saturating_add(1), j),
-                (true, _) => (1, j),
+        for j in 0..targets.len() {
+            let t = targets[j];
+            let witness = if self.moved.iter().any(|m| m.target == j) || self.known_near(t) {
+                None
+            } else {
+                still.iter().find(|(i, own)| {
+                    held_short(positions[*i], t, self.tolerance, own) && !robot_in_the_way(*i, positions, t)
+                })
             };
-            if self.held[i].0 >= HELD_SOLVES
-                && let Some(to) = self.free_place(j, x, targets, points)
+            let Some((i, _)) = witness else {
+                self.held[j] = 0;
+                continue;
+            };
+            self.held[j] = self.held[j].saturating_add(1);
+            if self.held[j] >= HELD_SOLVES
+                && let Some(to) = self.free_place(j, positions[*i], targets, points)
             {
                 self.moved.push(Relocation { target: j, from: [t.x, t.y], to: [to.x, to.y], cycle });
                 targets[j] = to;
-                self.held[i] = (0, j);
+                self.held[j] = 0;
                 count += 1;
             }
         }
         self.last.copy_from_slice(positions);
         count
+    }
+
+    /// Whether some robot's centre has been in the visit cell of `t` or one of the eight
+    /// around it (within about 1.5 cells, 0.034 m): a target next to where a robot stood is
+    /// reachable. `true` for a position no cell index holds, which is then never moved.
+    fn known_near(&self, t: Vector) -> bool {
+        let Some((ci, cj)) = cell(t) else { return true };
+        (-1..=1).any(|a| (-1..=1).any(|b| self.visited.contains(&(ci + a, cj + b))))
     }
 
     /// The free place nearest `robot` for target `j` (module docs), or `None`.
@@ -245,8 +264,9 @@ fn cell(p: Vector) -> Option<(i32, i32)> {
 }
 
 /// Whether another robot's body lies across the way from robot `i` to its target `t`: its
-/// centre within a robot diameter of the segment, past robot `i` and short of the target by
-/// less than a robot radius.
+/// centre within 60° of the way (cos 60° = 0.5; a neighbour beside the robot does not hold it
+/// back), within a robot diameter of the segment and short of the target by less than a
+/// robot radius.
 fn robot_in_the_way(i: usize, positions: &[Vector], t: Vector) -> bool {
     let x = positions[i];
     let to = t - x;
@@ -258,7 +278,10 @@ fn robot_in_the_way(i: usize, positions: &[Vector], t: Vector) -> bool {
     positions.iter().enumerate().any(|(k, p)| {
         let q = p - x;
         let along = q.dot(&u);
-        k != i && along > 0.0 && along < d + ROBOT_RADIUS && (q - u * along).norm() < 2.0 * ROBOT_RADIUS
+        k != i
+            && along > 0.5 * q.norm()
+            && along < d + ROBOT_RADIUS
+            && (q - u * along).norm() < 2.0 * ROBOT_RADIUS
     })
 }
 
@@ -270,16 +293,23 @@ mod tests {
         Vector::new(x, y)
     }
 
-    /// Mark everything left of x = 0.5 m of a 1 × 1 m field as visited (the wall's near side).
-    fn near_side_known(rule: &mut BlockedRule) {
-        let grid: Vec<Vector> = (0..50)
+    /// Mark every place of a 1 × 1 m field with x ≤ `x_max` (m) as visited.
+    fn known_up_to(rule: &mut BlockedRule, x_max: Real) {
+        let cols = (x_max / 0.01).floor() as usize;
+        let grid: Vec<Vector> = (0..cols)
             .flat_map(|i| (0..100).map(move |k| v(0.005 + 0.01 * i as Real, 0.005 + 0.01 * k as Real)))
+            .chain((0..100).map(|k| v(x_max, 0.005 + 0.01 * k as Real)))
             .collect();
         rule.visit(&grid);
     }
 
-    /// Two robots; robot 0 is pressed against a wall at x = 0.5 with its target 0.05 m behind
-    /// it, robot 1 stands on its own target.
+    /// The near side of a wall at x = 0.5: every place a robot's centre can reach (x ≤ 0.4775).
+    fn near_side_known(rule: &mut BlockedRule) {
+        known_up_to(rule, 0.5 - ROBOT_RADIUS);
+    }
+
+    /// Two robots; robot 0 is pressed against a wall at x = 0.5 with target 0 0.05 m behind
+    /// it, robot 1 stands on target 1.
     fn pressed() -> (Vec<Vector>, Vec<Vector>, Vec<Vector>) {
         let robots = vec![v(0.4775, 0.4), v(0.3, 0.4)];
         let targets = vec![v(0.53, 0.4), v(0.3, 0.4)];
@@ -287,19 +317,29 @@ mod tests {
         (robots, targets, points)
     }
 
+    /// Moves over `solves` solves of the rule, 10 cycles apart.
+    fn run(
+        rule: &mut BlockedRule,
+        robots: &[Vector],
+        targets: &mut [Vector],
+        points: &[Vector],
+        solves: u64,
+    ) -> usize {
+        (0..solves).map(|k| rule.apply(10 * k, robots, targets, points)).sum()
+    }
+
     #[test]
     fn a_target_behind_the_robots_own_contact_moves_after_two_held_solves() {
         let (robots, mut targets, points) = pressed();
         let mut rule = BlockedRule::new(&targets, (1.0, 1.0), ROBOT_RADIUS);
         near_side_known(&mut rule);
-        let a = [0, 1];
         assert_eq!(
-            rule.apply(0, &robots, &a, &mut targets, &points),
+            rule.apply(0, &robots, &mut targets, &points),
             0,
             "the first solve only records positions"
         );
-        assert_eq!(rule.apply(10, &robots, &a, &mut targets, &points), 0, "one held solve is not enough");
-        assert_eq!(rule.apply(20, &robots, &a, &mut targets, &points), 1);
+        assert_eq!(rule.apply(10, &robots, &mut targets, &points), 0, "one held solve is not enough");
+        assert_eq!(rule.apply(20, &robots, &mut targets, &points), 1);
         let m = rule.moved()[0];
         assert_eq!((m.target, m.from, m.cycle), (0, [0.53, 0.4], 20));
         assert_eq!(targets[0], na_from_array(m.to));
@@ -311,97 +351,113 @@ mod tests {
         assert!((to - from).norm() >= rule.spacing * 0.999);
         assert!((to - points[0]).norm() >= CONTACT_REACH_M);
         // It is tested no more.
-        assert_eq!(rule.apply(30, &robots, &a, &mut targets, &points), 0);
-        assert_eq!(rule.apply(40, &robots, &a, &mut targets, &points), 0);
+        assert_eq!(run(&mut rule, &robots, &mut targets, &points, 4), 0);
         assert_eq!(rule.moved().len(), 1);
     }
 
     #[test]
     fn no_point_no_move_and_no_far_targets() {
         let (robots, targets, points) = pressed();
-        let a = [0, 1];
         // No collision point: a robot held by its neighbours keeps its target.
         let mut t = targets.clone();
         let mut rule = BlockedRule::new(&t, (1.0, 1.0), ROBOT_RADIUS);
         near_side_known(&mut rule);
-        for k in 0..5 {
-            assert_eq!(rule.apply(10 * k, &robots, &a, &mut t, &[]), 0);
-        }
+        assert_eq!(run(&mut rule, &robots, &mut t, &[], 5), 0);
         // A target beyond the reach, past a wall the robot may go round.
         let mut t = targets.clone();
         t[0] = v(0.4775 + BLOCK_REACH_M + 0.01, 0.4);
         let mut rule = BlockedRule::new(&t, (1.0, 1.0), ROBOT_RADIUS);
         near_side_known(&mut rule);
-        for k in 0..5 {
-            assert_eq!(rule.apply(10 * k, &robots, &a, &mut t, &points), 0);
-        }
+        assert_eq!(run(&mut rule, &robots, &mut t, &points, 5), 0);
         // A point behind the robot, away from its target.
         let mut t = targets.clone();
         let mut rule = BlockedRule::new(&t, (1.0, 1.0), ROBOT_RADIUS);
         near_side_known(&mut rule);
-        for k in 0..5 {
-            assert_eq!(rule.apply(10 * k, &robots, &a, &mut t, &[v(0.46, 0.4)]), 0);
-        }
+        assert_eq!(run(&mut rule, &robots, &mut t, &[v(0.46, 0.4)], 5), 0);
     }
 
     #[test]
-    fn a_moving_robot_or_a_new_target_restarts_the_count() {
+    fn a_moving_robot_restarts_the_count() {
         let (robots, mut targets, points) = pressed();
         let mut rule = BlockedRule::new(&targets, (1.0, 1.0), ROBOT_RADIUS);
         near_side_known(&mut rule);
-        rule.apply(0, &robots, &[0, 1], &mut targets, &points);
-        rule.apply(10, &robots, &[0, 1], &mut targets, &points);
+        rule.apply(0, &robots, &mut targets, &points);
+        rule.apply(10, &robots, &mut targets, &points);
         // The robot moves 3 cm between solves: not held.
         let moved = vec![robots[0] + v(0.0, 0.03), robots[1]];
-        assert_eq!(rule.apply(20, &moved, &[0, 1], &mut targets, &points), 0);
-        assert_eq!(
-            rule.apply(30, &moved, &[0, 1], &mut targets, &points),
-            0,
-            "one held solve after the move"
-        );
-        assert_eq!(rule.apply(40, &moved, &[0, 1], &mut targets, &points), 1);
+        assert_eq!(rule.apply(20, &moved, &mut targets, &points), 0);
+        assert_eq!(rule.apply(30, &moved, &mut targets, &points), 0, "one held solve after the move");
+        assert_eq!(rule.apply(40, &moved, &mut targets, &points), 1);
     }
 
     #[test]
-    fn a_robot_held_by_a_neighbour_keeps_its_target() {
-        let targets = vec![v(0.47, 0.4), v(0.2, 0.6)];
-        let points = vec![v(0.41, 0.4)];
-        let run = |neighbour: Vector| {
+    fn a_robot_held_by_a_neighbour_in_front_keeps_its_target() {
+        // Robot 0 at x = 0.4 with a point just in front of it and its target 0.08 m on.
+        let targets = vec![v(0.48, 0.4), v(0.2, 0.6)];
+        let points = vec![v(0.42, 0.4)];
+        let moves = |neighbour: Vector| {
             let robots = vec![v(0.4, 0.4), neighbour];
             let mut t = targets.clone();
             let mut rule = BlockedRule::new(&t, (1.0, 1.0), ROBOT_RADIUS);
-            near_side_known(&mut rule);
-            (0..5).map(|k| rule.apply(10 * k, &robots, &[0, 1], &mut t, &points)).sum::<usize>()
+            known_up_to(&mut rule, 0.42);
+            run(&mut rule, &robots, &mut t, &points, 5)
         };
-        assert_eq!(run(v(0.445, 0.4)), 0, "the neighbour in the way holds it, not an obstacle");
-        assert_eq!(run(v(0.2, 0.6)), 1, "with the way clear the same evidence moves the target");
+        assert_eq!(moves(v(0.445, 0.4)), 0, "the neighbour in front holds it, not an obstacle");
+        assert_eq!(moves(v(0.415, 0.4425)), 1, "a neighbour touching it from the side holds nothing back");
+        assert_eq!(moves(v(0.2, 0.6)), 1, "with the way clear the same evidence moves the target");
+    }
+
+    #[test]
+    fn a_settled_neighbours_contact_shows_a_target_whose_own_robot_is_held_far_back() {
+        // Robot 0 stands on its own target against the wall at x = 0.5; target 1 lies behind
+        // the wall, and robot 1, given it, is held back at x = 0.3 (by the crowd, say).
+        let robots = vec![v(0.4775, 0.4), v(0.3, 0.4)];
+        let mut targets = vec![v(0.47, 0.4), v(0.53, 0.4)];
+        let points = vec![v(0.49, 0.4)];
+        let mut rule = BlockedRule::new(&targets, (1.0, 1.0), ROBOT_RADIUS);
+        near_side_known(&mut rule);
+        assert_eq!(run(&mut rule, &robots, &mut targets, &points, 3), 1);
+        assert_eq!(rule.moved()[0].target, 1, "robot 0's own target, which it holds, stays");
+        assert_eq!(targets[0], v(0.47, 0.4));
+        assert!(targets[1].x < 0.5, "{:?} lies beyond the wall", targets[1]);
+    }
+
+    #[test]
+    fn a_target_next_to_where_a_robot_stood_stays() {
+        // A target 4 mm in front of the wall at x = 0.5: a robot pressed on the wall 5 cm off
+        // it, with its contact towards it, is held short of it as of a target inside the wall.
+        let robots = vec![v(0.4775, 0.35)];
+        let points = vec![v(0.49, 0.36)];
+        let face = v(0.496, 0.4);
+        let moves = |known: Real| {
+            let mut t = vec![face];
+            let mut rule = BlockedRule::new(&t, (1.0, 1.0), ROBOT_RADIUS);
+            known_up_to(&mut rule, known);
+            run(&mut rule, &robots, &mut t, &points, 5)
+        };
+        assert_eq!(moves(0.5 - ROBOT_RADIUS), 0, "robots have stood next to it at the wall: reachable");
+        assert_eq!(moves(0.44), 1, "with the wall's near side unknown the same evidence moves it");
     }
 
     #[test]
     fn only_visited_places_are_free() {
         let (robots, mut targets, points) = pressed();
         let mut rule = BlockedRule::new(&targets, (1.0, 1.0), ROBOT_RADIUS);
-        for k in 0..4 {
-            assert_eq!(
-                rule.apply(10 * k, &robots, &[0, 1], &mut targets, &points),
-                0,
-                "nothing is known free"
-            );
-        }
+        assert_eq!(run(&mut rule, &robots, &mut targets, &points, 4), 0, "nothing is known free");
         near_side_known(&mut rule);
-        assert_eq!(rule.apply(40, &robots, &[0, 1], &mut targets, &points), 1, "the count carried on");
+        assert_eq!(rule.apply(40, &robots, &mut targets, &points), 1, "the count carried on");
     }
 
     #[test]
-    fn a_mismatched_assignment_changes_nothing() {
+    fn a_change_in_the_robot_count_restarts_the_rule() {
         let (robots, mut targets, points) = pressed();
         let mut rule = BlockedRule::new(&targets, (1.0, 1.0), ROBOT_RADIUS);
         near_side_known(&mut rule);
-        for k in 0..4 {
-            assert_eq!(rule.apply(10 * k, &robots, &[0], &mut targets, &points), 0);
-            assert_eq!(rule.apply(10 * k, &robots, &[0, 7], &mut targets, &points), 0);
-        }
-        assert_eq!(targets, pressed().1);
+        rule.apply(0, &robots, &mut targets, &points);
+        rule.apply(10, &robots, &mut targets, &points);
+        assert_eq!(rule.apply(20, &robots[..1], &mut targets, &points), 0, "positions recorded afresh");
+        assert_eq!(rule.apply(30, &robots[..1], &mut targets, &points), 0);
+        assert_eq!(rule.apply(40, &robots[..1], &mut targets, &points), 1);
     }
 
     #[test]
@@ -411,10 +467,8 @@ mod tests {
         let mut targets = vec![v(0.06, 0.03)];
         let points = vec![v(0.04, 0.03)];
         let mut rule = BlockedRule::new(&targets, (0.07, 0.06), ROBOT_RADIUS);
-        rule.visit(&[v(0.01, 0.01), v(0.03, 0.03), v(0.05, 0.05)]);
-        for k in 0..4 {
-            assert_eq!(rule.apply(10 * k, &robots, &[0], &mut targets, &points), 0);
-        }
+        rule.visit(&[v(0.01, 0.01), v(0.03, 0.03)]);
+        assert_eq!(run(&mut rule, &robots, &mut targets, &points, 4), 0);
         assert_eq!(targets[0], v(0.06, 0.03));
     }
 }

@@ -245,7 +245,7 @@ impl FormationRun {
         if let Some(rule) = self.blocked.as_mut()
             && positions.iter().all(|p| p.x.is_finite() && p.y.is_finite())
         {
-            moved = rule.apply(cycle, positions, &self.assignment, &mut self.points, points);
+            moved = rule.apply(cycle, positions, &mut self.points, points);
         }
         let due = match self.mode {
             Assignment::Fixed => false,
